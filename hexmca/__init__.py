@@ -1,0 +1,24 @@
+"""hexmca: motion cueing algorithms for 6-DoF Stewart platforms, on python-control.
+
+Start with :mod:`hexmca.conventions` (axes, signs, units), then
+:mod:`hexmca.blocks` (washout, tilt, vestibular, fuzzy, IK blocks),
+:mod:`hexmca.platform` (geometry and kinematics), :mod:`hexmca.mca` (the three
+diagrams) and :mod:`hexmca.engine` (the compiled simulator).
+"""
+from hexmca.conventions import G
+from hexmca.mca import MCA_NAMES, adaptive_cartesian, adaptive_joint, build, classical, simulate
+from hexmca.platform import default_geometry, forward_kinematics, inverse_kinematics
+
+__version__ = "0.1.0"
+__all__ = [
+           "MCA_NAMES",
+           "G",
+           "adaptive_cartesian",
+           "adaptive_joint",
+           "build",
+           "classical",
+           "default_geometry",
+           "forward_kinematics",
+           "inverse_kinematics",
+           "simulate",
+]

@@ -1,0 +1,85 @@
+"""Tilt coordination: low-passed specific force -> rate-limited pitch (or roll).
+
+The platform is tilted so that gravity supplies the sustained part of the
+specific force. With ISO 8855 axes (z up, pitch positive nose-down, see
+:mod:`hexmca.conventions`) a pitch ``theta`` gives ``f_x = -G sin(theta)``, so
+the target is ``theta* = -asin(f / G)``. For the lateral channel (roll, y)
+the sign is ``+asin(f_y / G)``: pass ``sign=+1``.
+
+The target is bounded to |f| <= G (asin's domain); beyond that no tilt can
+produce the force and the target saturates at +-90 deg, which the rate limit
+and the platform limits then bound. The rate limiter has state (the angle and
+its rate), so it is a discrete-time ``NonlinearIOSystem``.
+"""
+from __future__ import annotations
+
+import math
+
+import control as ct
+import numpy as np
+
+from hexmca._validation import check_positive
+from hexmca.blocks.washout import lowpass2
+from hexmca.conventions import G
+from hexmca.parameters import TiltParams
+
+
+def tilt_target(f, sign: float = -1.0):
+    """Tilt angle (rad) whose gravity component equals ``f`` (m/s^2)."""
+    return sign * np.arcsin(np.minimum(np.maximum(f / G, -1.0), 1.0))
+
+
+def rate_limited_step(theta, rate, target, dt, rate_limit, accel_limit):
+    """One step of the tilt rate (and acceleration) limiter.
+
+    Returns the next (angle, rate). With an acceleration limit the rate is
+    also bounded by the stopping condition sqrt(2 a |error|), so the angle
+    does not overshoot its target.
+    """
+    # np.clip on purpose: it propagates NaN, where min(hi, max(lo, nan))
+    # would silently return lo. A NaN target yields a NaN angle, which the
+    # input checks upstream and the safety stage downstream must catch.
+    err = target - theta
+    want = np.clip(err / dt, -rate_limit, rate_limit)
+    if accel_limit is not None:
+        stop = math.sqrt(2.0 * accel_limit * abs(err)) if np.isfinite(err) else np.nan
+        want = np.clip(want, -stop, stop)
+        dv = accel_limit * dt
+        want = np.clip(want, rate - dv, rate + dv)
+    return theta + want * dt, float(want)
+
+
+def tilt_rate_limiter(p: TiltParams, dt: float, inputs="f_lp",
+                      outputs=("theta", "theta_dot"), sign: float = -1.0,
+                      name="tilt_limiter") -> ct.NonlinearIOSystem:
+    """Rate-limited tilt: input low-passed specific force (m/s^2), outputs the
+    tilt angle (rad) and its rate (rad/s, the rate applied over the last step).
+
+    States: ``theta`` and ``theta_dot``.
+    """
+    check_positive("dt", dt, "s")
+    rate_limit, accel_limit = p.rate_limit, p.accel_limit
+
+    def update(t, x, u, params):
+        theta, rate = rate_limited_step(x[0], x[1], tilt_target(u[0], sign), dt,
+                                        rate_limit, accel_limit)
+        return np.array([theta, rate])
+
+    def output(t, x, u, params):
+        return np.array([x[0], x[1]])
+
+    return ct.nlsys(update, output, inputs=[inputs] if isinstance(inputs, str) else inputs,
+                    outputs=list(outputs), states=[f"{name}_theta", f"{name}_rate"],
+                    dt=dt, name=name)
+
+
+def tilt_coordination(p: TiltParams, dt: float, inputs="f", outputs=("theta", "theta_dot"),
+                      sign: float = -1.0, name="tilt"):
+    """Low-pass (Eq. 8) then the rate-limited tilt, as one interconnected system."""
+    lp = lowpass2(p.lowpass, dt, inputs="f", outputs="f_lp", name=f"{name}_lp")
+    lim = tilt_rate_limiter(p, dt, inputs="f_lp", outputs=("theta", "theta_dot"),
+                            sign=sign, name=f"{name}_limiter")
+    return ct.interconnect(
+        [lp, lim], inplist=["f"], outlist=["theta", "theta_dot"],
+        inputs=[inputs] if isinstance(inputs, str) else inputs,
+        outputs=list(outputs), name=name)

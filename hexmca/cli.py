@@ -1,0 +1,161 @@
+"""The ``hexmca`` command line: platform, ik, compare.
+
+Errors in files or arguments print one line, ``hexmca: error: ...``, and exit
+with code 2; no traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+DEFAULT_SCENARIO = Path(__file__).resolve().parent.parent / "data" / "reference_drive.csv"
+
+
+class UsageError(Exception):
+    """Bad arguments or input files: exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise UsageError(message)
+
+
+def _platform(args) -> int:
+    from hexmca.platform import AXES, default_geometry, reach_along
+
+    g = default_geometry()
+    d = g.to_dict()
+    if args.json:
+        print(json.dumps(d, indent=2))
+        return 0
+    lim = g.limits
+    print(f"Platform {g.name}: 6-6 Stewart platform (ISO 8855 axes: x forward, y left, z up; "
+          "R = Rz(yaw) Ry(pitch) Rx(roll))")
+    print(f"  neutral height {g.neutral_height:.4f} m, neutral leg length "
+          f"{g.neutral_leg_lengths.mean():.4f} m (mid-stroke)")
+    print(f"  legs {lim.leg_length_min}-{lim.leg_length_max} m, +-{lim.leg_speed} m/s, "
+          f"+-{lim.leg_acceleration} m/s^2; passive joints +-{math.degrees(lim.upper_joint_angle):.1f} deg")
+    print("  joint     base (m)                      platform (m)")
+    for i in range(6):
+        b, p = g.base_joints[i], g.platform_joints[i]
+        print(f"  {i + 1}    ({b[0]:+.4f}, {b[1]:+.4f}, {b[2]:+.4f})   ({p[0]:+.4f}, {p[1]:+.4f}, {p[2]:+.4f})")
+    print("  axis    Cartesian limit    reach within joint limits (-/+)")
+    for k, ax in enumerate(AXES):
+        neg, pos = reach_along(g, k, -1), reach_along(g, k, 1)
+        if k < 3:
+            print(f"  {ax:<6}  +-{lim.cartesian[ax]:.3f} m         {neg:.3f} / {pos:.3f} m")
+        else:
+            print(f"  {ax:<6}  +-{math.degrees(lim.cartesian[ax]):.1f} deg         "
+                  f"{math.degrees(neg):.2f} / {math.degrees(pos):.2f} deg")
+    return 0
+
+
+POSE_COLUMNS = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+def read_poses(path) -> np.ndarray:
+    path = Path(path)
+    try:
+        with open(path, newline="") as fh:
+            rows = list(csv.reader(fh))
+    except OSError as exc:
+        raise UsageError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise UsageError(f"{path}: not a text CSV file") from None
+    if not rows:
+        raise UsageError(f"{path}: empty file")
+    header = [h.strip() for h in rows[0]]
+    missing = [c for c in POSE_COLUMNS if c not in header]
+    if missing:
+        raise UsageError(f"{path}: line 1: missing column(s) {', '.join(missing)}")
+    idx = [header.index(c) for c in POSE_COLUMNS]
+    poses = np.zeros((len(rows) - 1, 6))
+    for r, row in enumerate(rows[1:], start=2):
+        for k, (j, c) in enumerate(zip(idx, POSE_COLUMNS, strict=False)):
+            if j >= len(row):
+                raise UsageError(f"{path}: line {r}, column {c!r}: missing value")
+            try:
+                v = float(row[j])
+            except ValueError:
+                raise UsageError(f"{path}: line {r}, column {c!r}: not a number: {row[j]!r}") from None
+            if not math.isfinite(v):
+                raise UsageError(f"{path}: line {r}, column {c!r}: non-finite value {row[j]!r}")
+            poses[r - 2, k] = v
+    if len(poses) == 0:
+        raise UsageError(f"{path}: no poses after the header")
+    return poses
+
+
+def _ik(args) -> int:
+    from hexmca.platform import default_geometry, inverse_kinematics
+
+    poses = read_poses(args.poses)
+    r = inverse_kinematics(default_geometry(), poses)
+    cols = (list(POSE_COLUMNS) + [f"l{i}" for i in range(1, 7)] + [f"beta_u{i}" for i in range(1, 7)]
+            + [f"beta_l{i}" for i in range(1, 7)] + ["displacement", "within_limits"])
+    arr = np.column_stack([poses, r.lengths, r.upper_joint_angles, r.lower_joint_angles,
+                           r.displacement, r.within_limits.astype(int)])
+    if args.output:
+        try:
+            np.savetxt(args.output, arr, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
+        except OSError as exc:
+            raise UsageError(f"{args.output}: cannot write: {exc.strerror or exc}") from None
+        print(f"wrote {args.output} ({len(poses)} poses, {int((~r.within_limits).sum())} beyond limits)")
+    else:
+        np.savetxt(sys.stdout, arr, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
+    return 0
+
+
+def _compare(args) -> int:
+    from hexmca.compare import main_compare
+
+    return main_compare(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="hexmca", description="Motion cueing for 6-DoF Stewart platforms.")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+    sp = sub.add_parser("platform", help="describe the default platform")
+    sp.add_argument("--json", action="store_true", help="print the geometry as JSON (SI units)")
+    sp.set_defaults(func=_platform)
+    si = sub.add_parser("ik", help="inverse kinematics of poses in a CSV file")
+    si.add_argument("poses", help="CSV with columns x,y,z,roll,pitch,yaw (m, rad; relative to neutral)")
+    si.add_argument("-o", "--output", help="output CSV (default: stdout)")
+    si.set_defaults(func=_ik)
+    sc = sub.add_parser("compare", help="run the three MCAs on a scenario; Table III and figures")
+    sc.add_argument("--scenario", default=str(DEFAULT_SCENARIO), help="scenario CSV (default: shipped drive)")
+    sc.add_argument("--out", default="results", help="output directory (default: results)")
+    sc.add_argument("--engine", default="compiled", choices=("compiled", "iosys"),
+                    help="compiled diagram (default) or control.input_output_response")
+    sc.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    sc.set_defaults(func=_compare)
+    return p
+
+
+def main(argv=None) -> int:
+    from hexmca.platform.kinematics import ForwardKinematicsError
+    from hexmca.scenario.io import ScenarioError
+
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if not getattr(args, "command", None):
+            parser.print_help()
+            return 2
+        return args.func(args)
+    except (UsageError, ScenarioError, ForwardKinematicsError) as exc:
+        print(f"hexmca: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"hexmca: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,121 @@
+"""``hexmca compare``: the three MCAs on one scenario, Table III and figures."""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hexmca.engine import CompiledDiagram
+from hexmca.mca.diagrams import DEFAULT_DT, MCA_NAMES, build
+from hexmca.mca.simulate import MCAResult, scenario_inputs, simulate
+from hexmca.metrics import PAPER_TABLE_III, WINDOW, score
+from hexmca.scenario.io import Scenario
+
+ENGINES = ("compiled", "iosys")
+LABELS = {"classical": "classical", "adaptive_cartesian": "previous adaptive (Cartesian)",
+          "adaptive_joint": "proposed adaptive (joint)"}
+
+
+def run(name: str, scenario: Scenario, engine: str = "compiled", dt: float = DEFAULT_DT,
+        **kwargs) -> MCAResult:
+    """One MCA on one scenario, by the compiled engine or ``input_output_response``."""
+    diagram = build(name, dt=dt, **kwargs)
+    if engine == "iosys":
+        return simulate(diagram, scenario)
+    if engine != "compiled":
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    u = scenario_inputs(scenario)
+    y = CompiledDiagram(diagram).simulate(u)
+    signals = {"f_x_veh": u[0], "omega_y_veh": u[1]}
+    signals.update({label: y[i] for i, label in enumerate(diagram.output_labels)})
+    return MCAResult(name, scenario.t, signals)
+
+
+def write_csv(path: Path, result: MCAResult, scenario: Scenario) -> None:
+    """Per-MCA CSV: t, vehicle inputs, pose, legs, joint angles, f_x, sensed signals."""
+    z = np.zeros_like(scenario.t)
+    cols = {"t": scenario.t}
+    for k, c in enumerate(("a_x", "a_y", "a_z")):
+        cols[c] = scenario.accel[:, k]
+    for k, c in enumerate(("omega_x", "omega_y", "omega_z")):
+        cols[c] = scenario.omega[:, k]
+    cols["f_x_vehicle"] = result["f_x_veh"]
+    cols.update({"x": result["x"], "y": z, "z": z, "roll": z, "pitch": result["pitch"], "yaw": z})
+    for pre in ("l", "beta_u", "beta_l"):
+        cols.update({f"{pre}{i}": result[f"{pre}{i}"] for i in range(1, 7)})
+    cols["f_x"] = result["f_x"]
+    for c in ("sf_x_vehicle", "sf_x_platform", "av_y_vehicle", "av_y_platform", "d_joint"):
+        cols[c] = result[c]
+    for c in ("A1", "A2", "A3"):
+        if c in result:
+            cols[c] = result[c]
+    arr = np.column_stack(list(cols.values()))
+    np.savetxt(path, arr, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
+
+
+def format_table(metrics: dict) -> str:
+    """Table III layout: ours over the whole run and 40-65 s, the paper's beside."""
+    lines = [
+        "Table III (ours: shipped scenario; paper: its Rigs of Rods drive)",
+        f"{'index':<12}{'MCA':<32}{'ours full':>10}{'ours 40-65':>11}{'paper':>9}",
+    ]
+    for key, title in (("sf_x_rmse", "RMSE SSF x"), ("av_y_rmse", "RMSE SAV pitch"),
+                       ("sf_x_corr", "CC SSF x"), ("av_y_corr", "CC SAV pitch")):
+        for name in MCA_NAMES:
+            m = metrics["mcas"][name]
+            lines.append(f"{title:<12}{LABELS[name]:<32}{m['full'][key]:>10.4f}"
+                         f"{m['window'][key]:>11.4f}{PAPER_TABLE_III[name][key]:>9.4f}")
+    lines.append("")
+    lines.append(f"{'workspace':<12}{'MCA':<32}{'stroke':>8}{'joint':>8}{'v_leg':>8}{'a_leg':>8}"
+                 f"{'viol.':>7}")
+    for name in MCA_NAMES:
+        w = metrics["mcas"][name]["workspace"]
+        lines.append(f"{'':<12}{LABELS[name]:<32}{w['leg_stroke_peak']:>8.3f}"
+                     f"{w['joint_angle_peak']:>8.3f}{w['leg_speed_peak']:>8.3f}"
+                     f"{w['leg_accel_peak']:>8.3f}{w['violations']:>7d}")
+    lines.append("stroke, joint: peak fraction of the limit; v_leg m/s, a_leg m/s^2; "
+                 "viol.: samples beyond any Table I limit")
+    return "\n".join(lines)
+
+
+def compare(scenario: Scenario, out: Path, engine: str = "compiled", plots: bool = True,
+            log=print) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    results, metrics = {}, {"scenario": scenario.name, "dt": scenario.dt, "window": list(WINDOW),
+                            "engine": engine,
+                            "reference": "vehicle motion scaled by 1/5 (specific force) and "
+                                         "1/2 (pitch rate), through the same vestibular models",
+                            "mcas": {}}
+    for k, name in enumerate(MCA_NAMES, 1):
+        log(f"[{k}/{len(MCA_NAMES)}] {name}: simulating {scenario.t[-1]:.0f} s ({engine}) ...")
+        t0 = time.perf_counter()
+        res = run(name, scenario, engine)
+        el = time.perf_counter() - t0
+        results[name] = res
+        metrics["mcas"][name] = score(res)
+        metrics["mcas"][name]["seconds"] = el
+        write_csv(out / f"{name}.csv", res, scenario)
+        log(f"      done in {el:.1f} s; wrote {out / (name + '.csv')}")
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    log(f"wrote {out / 'metrics.json'}")
+    if plots:
+        from hexmca.plots import comparison_figures
+
+        for path in comparison_figures(results, scenario, out):
+            log(f"wrote {path}")
+    return metrics
+
+
+def main_compare(args) -> int:
+    from hexmca.scenario.io import read_scenario
+
+    scenario = read_scenario(args.scenario, dt=DEFAULT_DT)
+    t0 = time.perf_counter()
+    metrics = compare(scenario, Path(args.out), args.engine, plots=not args.no_plots,
+                      log=lambda s: print(s, file=sys.stderr, flush=True))
+    print(format_table(metrics))
+    print(f"\ntotal {time.perf_counter() - t0:.1f} s; files in {args.out}")
+    return 0

@@ -1,0 +1,28 @@
+"""The three MCAs as diagrams, and running them."""
+from hexmca.mca.diagrams import (
+    DEFAULT_DT,
+    LATERAL,
+    LONGITUDINAL,
+    MCA_NAMES,
+    Channel,
+    adaptive_cartesian,
+    adaptive_joint,
+    build,
+    classical,
+)
+from hexmca.mca.simulate import MCAResult, run_mca, simulate
+
+__all__ = [
+    "DEFAULT_DT",
+    "LATERAL",
+    "LONGITUDINAL",
+    "MCA_NAMES",
+    "Channel",
+    "MCAResult",
+    "adaptive_cartesian",
+    "adaptive_joint",
+    "build",
+    "classical",
+    "run_mca",
+    "simulate",
+]

@@ -1,0 +1,239 @@
+"""The paper's three MCAs as python-control block diagrams (Fig. 2a, 2b, 3).
+
+Each factory returns a discrete-time ``control.interconnect`` of the blocks in
+:mod:`hexmca.blocks`, wired by signal name. One channel pair is built at a
+time; :data:`LONGITUDINAL` (surge x / pitch) is the paper's, and
+:data:`LATERAL` (sway y / roll) reuses the same diagram with its own names and
+tilt sign.
+
+Signal flow (longitudinal names)::
+
+  f_x_veh -> [scale 1/5] -> u_t --(+ k_t A1)--> u_tc -> [HP washout, 1/s^2] -> a_p, v_p, x_p
+                                                u_tc -> [LP] -> f_lp -> [tilt, rate limit] -> theta_tilt
+  omega_y_veh -> [scale 1/2] -> u_r --(+ k_r A3)--> u_rc -> [HP, 1/s] -> omega_rot, theta_rot
+  (a_p, theta_rot + theta_tilt, rates) -> [platform cues] -> pitch, omega_y_p, f_x_p
+  u_t -> [otolith] -> sf_x_vehicle      f_x_p -> [otolith] -> sf_x_platform
+  u_r -> [canal]   -> av_y_vehicle      omega_y_p -> [canal] -> av_y_platform
+  (x_p, pitch) -> [IK] -> l1..l6, beta_u*, beta_l*, d_joint
+
+Adaptive MCAs add: e_sf = sf_x_vehicle - sf_x_platform, e_av = av_y_vehicle -
+av_y_platform; d = d_joint (proposed) or d_cart = max(|x|/x_lim, |pitch|/
+pitch_lim) (previous, Cartesian); the fuzzy units give A1 = F_t(e_sf, d) and
+A3 = F_r(e_av, d). A1, scaled, is added to the translational input, so its
+high-pass part reaches the surge channel and its low-pass part, divided by g
+(through asin), the tilt channel: that low-pass share is the paper's A2. A3,
+scaled, is added to the rotational input and high-passed there.
+
+Algebraic loops: the platform's sensed rate depends on the same step's fuzzy
+output through biproper blocks (the rotational high-pass and the canal
+model have a direct feed-through). Each fuzzy output therefore passes through
+a one-sample delay (``A1_d``, ``A3_d``): the correction applied at step k is
+computed from the errors of step k-1. At dt = 0.01 s this delay is far below
+the loop's time constants.
+
+All LTI blocks are sampled with zero-order hold, which keeps strictly proper
+blocks strictly proper (Tustin would add feed-through and new loops).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+
+from hexmca.blocks._lti import finish
+from hexmca.blocks.fuzzy import fuzzy_block, rotational_unit, translational_unit
+from hexmca.blocks.kinematics import LEG_SIGNALS, LOWER_SIGNALS, UPPER_SIGNALS, ik_block
+from hexmca.blocks.tilt import tilt_rate_limiter
+from hexmca.blocks.vestibular import otolith, semicircular_canal
+from hexmca.blocks.washout import lowpass2, rotational_washout, translational_washout
+from hexmca.conventions import G
+from hexmca.parameters import CanalParams, ClassicalParams, FuzzyParams, OtolithParams
+from hexmca.platform import PlatformGeometry, default_geometry
+
+MCA_NAMES = ("classical", "adaptive_cartesian", "adaptive_joint")
+DEFAULT_DT = 0.01
+
+
+@dataclass(frozen=True)
+class Channel:
+    """Names and sign of one translational/rotational channel pair."""
+
+    trans: str          # pose axis of the translational channel ("x")
+    rot: str            # pose axis of the rotational channel ("pitch")
+    f_in: str           # vehicle specific force input
+    w_in: str           # vehicle angular velocity input
+    sf: str             # name stem of sensed specific force signals ("sf_x")
+    av: str             # name stem of sensed angular velocity signals ("av_y")
+    f_out: str          # platform specific force signal ("f_x")
+    w_out: str          # platform angular velocity ("omega_y_p")
+    tilt_sign: float    # theta = tilt_sign * asin(f / G)
+
+
+LONGITUDINAL = Channel("x", "pitch", "f_x_veh", "omega_y_veh", "sf_x", "av_y", "f_x",
+                       "omega_y_p", -1.0)
+LATERAL = Channel("y", "roll", "f_y_veh", "omega_x_veh", "sf_y", "av_x", "f_y",
+                  "omega_x_p", +1.0)
+
+
+def _gain(k, dt, inp, out, name):
+    return ct.ss([], [], [], [[k]], dt, inputs=[inp], outputs=[out], name=name)
+
+
+def _platform_cues(ch: Channel, dt, adaptive: bool, name="platform_cues"):
+    """Static: sums the rotational, tilt (and, adaptive, fuzzy tilt A2) angles
+    and rates, and computes the platform's specific force ``a cos(theta) +
+    tilt_sign G sin(theta)`` (longitudinal: ``a cos(pitch) - G sin(pitch)``)."""
+    s = ch.tilt_sign
+    inputs = [f"a_{ch.trans}", "theta_rot", "theta_tilt", "omega_rot", "theta_tilt_dot"]
+    if adaptive:
+        inputs += ["A2", "A2_dot"]
+
+    def output(t, x, u, params):
+        th = u[1] + u[2] + (u[5] if adaptive else 0.0)
+        w = u[3] + u[4] + (u[6] if adaptive else 0.0)
+        return np.array([th, w, u[0] * np.cos(th) + s * G * np.sin(th)])
+
+    return ct.nlsys(None, output, inputs=inputs, outputs=[ch.rot, ch.w_out, ch.f_out], dt=dt,
+                    name=name)
+
+
+def _fuzzy_tilt(ch: Channel, p: ClassicalParams, fuzzy: FuzzyParams, dt):
+    """A2: the low-pass part of the scaled fuzzy output, divided by g, as a
+    tilt angle (rad) and its rate (rad/s): tilt_sign k_t LP(s) / G and s times
+    it (both proper), with the fuzzy tilt low-pass ``fuzzy.tilt_lowpass``."""
+    w, z = fuzzy.tilt_lowpass.omega_n, fuzzy.tilt_lowpass.zeta
+    k = ch.tilt_sign * fuzzy.scale_translational / G
+    # controllable form of q'' = -w^2 q - 2 z w q' + u; A2 = k w^2 q, A2_dot = k w^2 q'
+    a = [[0.0, 1.0], [-w * w, -2 * z * w]]
+    c = [[k * w * w, 0.0], [0.0, k * w * w]]
+    return finish(a, [[0.0], [1.0]], c, [[0.0], [0.0]], dt, ["A1_d"], ["A2", "A2_dot"],
+                  "fuzzy_tilt")
+
+
+def _cartesian_displacement(ch: Channel, geometry: PlatformGeometry, dt):
+    lim = geometry.limits.cartesian
+    xl, rl = lim[ch.trans], lim[ch.rot]
+
+    def output(t, x, u, params):
+        return np.array([max(abs(u[0]) / xl, abs(u[1]) / rl)])
+
+    return ct.nlsys(None, output, inputs=[ch.trans, ch.rot], outputs=["d_cart"], dt=dt,
+                    name="cartesian_displacement")
+
+
+def _delay(dt, inp, out, name):
+    """One-sample delay z^-1 (breaks the algebraic loops, see module doc)."""
+    return ct.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], dt, inputs=[inp], outputs=[out],
+                 states=[f"{name}_x"], name=name)
+
+
+def _blocks(ch: Channel, p: ClassicalParams, otolith_p: OtolithParams, canal_p: CanalParams,
+            geometry: PlatformGeometry, dt: float, adaptive: bool,
+            fuzzy: FuzzyParams | None = None):
+    t, r = ch.trans, ch.rot
+    blocks = [
+        _gain(p.scale_translational, dt, ch.f_in, "u_t", "scale_t"),
+        _gain(p.scale_rotational, dt, ch.w_in, "u_r", "scale_r"),
+        translational_washout(p, dt, inputs="u_tc", outputs=(f"a_{t}", f"v_{t}", t),
+                              name="trans_washout"),
+        lowpass2(p.tilt.lowpass, dt, inputs="u_t", outputs="f_lp", name="tilt_lowpass"),
+        tilt_rate_limiter(p.tilt, dt, inputs="f_lp", outputs=("theta_tilt", "theta_tilt_dot"),
+                          sign=ch.tilt_sign, name="tilt_limiter"),
+        rotational_washout(p, dt, inputs="u_rc", outputs=("omega_rot", "theta_rot"),
+                           name="rot_washout"),
+        _platform_cues(ch, dt, adaptive),
+        otolith(otolith_p, dt, inputs="u_t", outputs=f"{ch.sf}_vehicle", name="otolith_vehicle"),
+        otolith(otolith_p, dt, inputs=ch.f_out, outputs=f"{ch.sf}_platform", name="otolith_platform"),
+        semicircular_canal(canal_p, dt, inputs="u_r", outputs=f"{ch.av}_vehicle", name="canal_vehicle"),
+        semicircular_canal(canal_p, dt, inputs=ch.w_out, outputs=f"{ch.av}_platform",
+                           name="canal_platform"),
+        ik_block(geometry, dofs=(t, r), dt=dt, name="ik"),
+    ]
+    if not adaptive:
+        blocks += [_gain(1.0, dt, "u_t", "u_tc", "pass_t"), _gain(1.0, dt, "u_r", "u_rc", "pass_r")]
+    else:
+        blocks.append(_fuzzy_tilt(ch, p, fuzzy, dt))
+    return blocks
+
+
+def _outputs(ch: Channel, adaptive: bool, disp: str | None):
+    t, r = ch.trans, ch.rot
+    outs = ["u_t", "u_r", t, f"v_{t}", f"a_{t}", r, ch.w_out, ch.f_out, "theta_tilt", "theta_rot",
+            f"{ch.sf}_vehicle", f"{ch.sf}_platform", f"{ch.av}_vehicle", f"{ch.av}_platform",
+            *LEG_SIGNALS, *UPPER_SIGNALS, *LOWER_SIGNALS, "d_joint"]
+    if adaptive:
+        outs += ["e_sf", "e_av", "A1", "A2", "A3", "A1_sat", "A3_sat", "u_tc", "u_rc"]
+        if disp == "d_cart":
+            outs.append("d_cart")
+    return outs
+
+
+def classical(params: ClassicalParams = ClassicalParams(), *, dt: float = DEFAULT_DT,
+              geometry: PlatformGeometry | None = None, channel: Channel = LONGITUDINAL,
+              otolith_params: OtolithParams = OtolithParams(),
+              canal_params: CanalParams = CanalParams()) -> ct.InterconnectedSystem:
+    """Classical washout MCA, Fig. 2a."""
+    geometry = geometry or default_geometry()
+    blocks = _blocks(channel, params, otolith_params, canal_params, geometry, dt, adaptive=False)
+    return ct.interconnect(blocks, inputs=[channel.f_in, channel.w_in],
+                           outputs=_outputs(channel, False, None), name="classical")
+
+
+def _adaptive(name, disp, params, fuzzy, dt, geometry, channel, otolith_params, canal_params):
+    geometry = geometry or default_geometry()
+    blocks = _blocks(channel, params, otolith_params, canal_params, geometry, dt, adaptive=True,
+                     fuzzy=fuzzy)
+    ft = translational_unit(fuzzy, otolith_params.threshold)
+    fr = rotational_unit(fuzzy, canal_params.threshold)
+    blocks += [
+        ct.summing_junction([f"{channel.sf}_vehicle", f"-{channel.sf}_platform"], "e_sf",
+                            dt=dt, name="error_sf"),
+        ct.summing_junction([f"{channel.av}_vehicle", f"-{channel.av}_platform"], "e_av",
+                            dt=dt, name="error_av"),
+        fuzzy_block(ft, inputs=("e_sf", disp), outputs=("A1", "A1_sat"), dt=dt, name="fuzzy_trans"),
+        fuzzy_block(fr, inputs=("e_av", disp), outputs=("A3", "A3_sat"), dt=dt, name="fuzzy_rot"),
+        _delay(dt, "A1", "A1_d", "delay_t"),
+        _delay(dt, "A3", "A3_d", "delay_r"),
+        ct.ss([], [], [], [[1.0, fuzzy.scale_translational]], dt, inputs=["u_t", "A1_d"],
+              outputs=["u_tc"], name="fuzzy_scale_t"),
+        ct.ss([], [], [], [[1.0, fuzzy.scale_rotational]], dt, inputs=["u_r", "A3_d"],
+              outputs=["u_rc"], name="fuzzy_scale_r"),
+    ]
+    if disp == "d_cart":
+        blocks.append(_cartesian_displacement(channel, geometry, dt))
+    return ct.interconnect(blocks, inputs=[channel.f_in, channel.w_in],
+                           outputs=_outputs(channel, True, disp), name=name)
+
+
+def adaptive_cartesian(params: ClassicalParams = ClassicalParams(),
+                       fuzzy: FuzzyParams = FuzzyParams(), *, dt: float = DEFAULT_DT,
+                       geometry: PlatformGeometry | None = None, channel: Channel = LONGITUDINAL,
+                       otolith_params: OtolithParams = OtolithParams(),
+                       canal_params: CanalParams = CanalParams()) -> ct.InterconnectedSystem:
+    """The previous fuzzy adaptive MCA (Asadi et al.): displacement input is the
+    Cartesian displacement normalised by the Cartesian limits."""
+    return _adaptive("adaptive_cartesian", "d_cart", params, fuzzy, dt, geometry, channel,
+                     otolith_params, canal_params)
+
+
+def adaptive_joint(params: ClassicalParams = ClassicalParams(),
+                   fuzzy: FuzzyParams = FuzzyParams(), *, dt: float = DEFAULT_DT,
+                   geometry: PlatformGeometry | None = None, channel: Channel = LONGITUDINAL,
+                   otolith_params: OtolithParams = OtolithParams(),
+                   canal_params: CanalParams = CanalParams()) -> ct.InterconnectedSystem:
+    """The proposed MCA (Fig. 2b): displacement input is the largest normalised
+    displacement over the legs and passive joints, from the IK block."""
+    return _adaptive("adaptive_joint", "d_joint", params, fuzzy, dt, geometry, channel,
+                     otolith_params, canal_params)
+
+
+def build(name: str, **kwargs) -> ct.InterconnectedSystem:
+    """One of :data:`MCA_NAMES` by name."""
+    factories = {"classical": classical, "adaptive_cartesian": adaptive_cartesian,
+                 "adaptive_joint": adaptive_joint}
+    if name not in factories:
+        raise ValueError(f"unknown MCA {name!r}; choose one of {', '.join(MCA_NAMES)}")
+    if name == "classical":
+        kwargs.pop("fuzzy", None)
+    return factories[name](**kwargs)

@@ -1,0 +1,83 @@
+"""Running a diagram on a scenario: :func:`simulate` and :class:`MCAResult`."""
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+
+from hexmca.mca.diagrams import DEFAULT_DT, LONGITUDINAL, Channel, build
+from hexmca.scenario.io import Scenario
+
+
+class MCAResult:
+    """Named signals of one MCA run (SI units), python-control's style.
+
+    ``result["x"]`` is one signal; ``result.signals`` all of them;
+    ``to_pandas()`` and ``plot()`` as in ``control.TimeResponseData``.
+    """
+
+    def __init__(self, name: str, t: np.ndarray, signals: dict, response=None):
+        self.name = name
+        self.t = t
+        self.signals = signals
+        self.response = response
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        try:
+            return self.signals[key]
+        except KeyError:
+            raise KeyError(f"no signal {key!r}; available: {', '.join(self.signals)}") from None
+
+    def __contains__(self, key):
+        return key in self.signals
+
+    def to_pandas(self):
+        import pandas as pd
+
+        return pd.DataFrame({"t": self.t, **self.signals})
+
+    def plot(self, signals=("sf_x_vehicle", "sf_x_platform", "av_y_vehicle", "av_y_platform"),
+             ax=None):
+        import matplotlib.pyplot as plt
+
+        signals = [s for s in signals if s in self.signals]
+        if ax is None:
+            _, ax = plt.subplots(len(signals), 1, sharex=True, figsize=(8, 2 * len(signals)),
+                                 squeeze=False)
+            ax = ax[:, 0]
+        for a, s in zip(np.atleast_1d(ax), signals, strict=False):
+            a.plot(self.t, self.signals[s])
+            a.set_ylabel(s)
+        np.atleast_1d(ax)[-1].set_xlabel("t (s)")
+        return ax
+
+
+def scenario_inputs(scenario: Scenario, channel: Channel = LONGITUDINAL) -> np.ndarray:
+    """The diagram's inputs (2, N): vehicle specific force and angular rate."""
+    if channel.f_in == "f_x_veh":
+        return np.vstack([scenario.specific_force_x(), scenario.omega[:, 1]])
+    raise NotImplementedError("only the longitudinal channel has a scenario mapping yet")
+
+
+def simulate(diagram: ct.InterconnectedSystem, scenario: Scenario,
+             channel: Channel = LONGITUDINAL) -> MCAResult:
+    """Simulate a diagram with ``control.input_output_response`` (the reference path).
+
+    The scenario must be sampled at the diagram's ``dt`` (read it with
+    ``read_scenario(path, dt=...)``). The explicit time vector matters: a
+    discrete-time ``input_output_response`` without one returns two samples.
+    """
+    dt = diagram.dt
+    if not np.isclose(scenario.dt, dt, rtol=1e-9):
+        raise ValueError(f"scenario step {scenario.dt} s differs from the diagram's dt {dt} s; "
+                         "resample it with read_scenario(path, dt=...)")
+    t = np.arange(len(scenario.t)) * dt
+    u = scenario_inputs(scenario, channel)
+    resp = ct.input_output_response(diagram, t, u)
+    signals = {channel.f_in: u[0], channel.w_in: u[1]}
+    signals.update({name: resp.outputs[i] for i, name in enumerate(diagram.output_labels)})
+    return MCAResult(diagram.name, scenario.t, signals, resp)
+
+
+def run_mca(name: str, scenario: Scenario, dt: float = DEFAULT_DT, **kwargs) -> MCAResult:
+    """Build MCA ``name`` and simulate it on ``scenario``."""
+    return simulate(build(name, dt=dt, **kwargs), scenario)

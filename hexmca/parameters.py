@@ -1,0 +1,159 @@
+"""Parameters of hexmca's blocks: frozen dataclasses, SI units, defaults once.
+
+Every default carries its source. Degrees appear only in the ``*_deg``
+constructor helpers. Invalid values raise ``ValueError`` naming the field and
+the allowed range.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+
+from hexmca._validation import check_nonnegative, check_positive, check_range
+
+
+class _Params:
+    """Mixin: ``replace`` with validation, ``as_dict``."""
+
+    def replace(self, **changes):
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True)
+class SecondOrderParams(_Params):
+    """omega_n (rad/s) and zeta of a 2nd-order section, Eqs. (7)-(8)."""
+
+    omega_n: float
+    zeta: float = 1.0
+
+    def __post_init__(self):
+        check_positive("omega_n", self.omega_n, "rad/s")
+        check_positive("zeta", self.zeta)
+
+
+@dataclass(frozen=True)
+class FirstOrderParams(_Params):
+    """omega_b (rad/s) of a 1st-order section, Eq. (9)."""
+
+    omega_b: float
+
+    def __post_init__(self):
+        check_positive("omega_b", self.omega_b, "rad/s")
+
+
+@dataclass(frozen=True)
+class OtolithParams(_Params):
+    """Eq. (10): K (tau_a s + 1) / ((tau_L s + 1)(tau_S s + 1)).
+
+    Defaults: K = 0.4, tau_a = 13.2 s, tau_L = 5.33 s, tau_S = 0.66 s (Telban &
+    Cardullo 2005, NASA/CR-2005-213747, after Young & Meiry 1968; the values
+    NOTES-ON-THE-PAPER.md lists for this research group).
+    """
+
+    gain: float = 0.4
+    tau_a: float = 13.2
+    tau_l: float = 5.33
+    tau_s: float = 0.66
+    threshold: float = 0.17   # m/s^2, otolith threshold along x (paper Section III.A)
+
+    def __post_init__(self):
+        for n in ("gain", "tau_a", "tau_l", "tau_s", "threshold"):
+            check_positive(n, getattr(self, n))
+
+
+@dataclass(frozen=True)
+class CanalParams(_Params):
+    """Eq. (11): tau_1 tau_b s^2 / ((tau_b s + 1)(tau_1 s + 1)), pitch canal.
+
+    Defaults: tau_1 = 5.3 s, tau_b = 30 s (adaptation) (Telban & Cardullo 2005;
+    NOTES-ON-THE-PAPER.md). Threshold 3 deg/s (paper Section III.A).
+    """
+
+    tau_1: float = 5.3
+    tau_b: float = 30.0
+    threshold: float = math.radians(3.0)   # rad/s
+
+    def __post_init__(self):
+        for n in ("tau_1", "tau_b", "threshold"):
+            check_positive(n, getattr(self, n))
+
+
+@dataclass(frozen=True)
+class TiltParams(_Params):
+    """Tilt coordination: 2nd-order low-pass, then pitch = -asin(f / G), rate-limited.
+
+    ``rate_limit`` default 3 deg/s (Reid & Nahon 1985; Groen & Bles 2004: tilt
+    below ~3 deg/s goes unnoticed). ``accel_limit`` (rad/s^2) is optional
+    (``None`` = no limit).
+    """
+
+    lowpass: SecondOrderParams = SecondOrderParams(omega_n=0.7, zeta=1.0)
+    rate_limit: float = math.radians(3.0)
+    accel_limit: float | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.lowpass, SecondOrderParams):
+            raise ValueError("lowpass must be a SecondOrderParams")
+        check_positive("rate_limit", self.rate_limit, "rad/s")
+        if self.accel_limit is not None:
+            check_positive("accel_limit", self.accel_limit, "rad/s^2")
+
+
+@dataclass(frozen=True)
+class ClassicalParams(_Params):
+    """Classical washout (Fig. 2a) for one channel pair (surge/pitch or sway/roll).
+
+    Translational: 2nd-order high-pass (omega_n, zeta) times a 1st-order
+    high-pass (``omega_b``; the 3rd-order washout that returns to neutral, set
+    ``translational_order=2`` for the paper's Eq. (7) alone), then double
+    integration. Rotational: 1st-order high-pass (Eq. 9), then integration.
+    Scale factors 1/5 and 1/2 (paper Section IV, the same for all MCAs).
+    Default cut-offs: hexmca's worst-case tuning for the shipped scenario
+    (docs/assumptions.md); the paper does not publish its values.
+    """
+
+    translational_hp: SecondOrderParams = SecondOrderParams(omega_n=4.0, zeta=1.0)
+    translational_hp_first: FirstOrderParams = FirstOrderParams(omega_b=0.5)
+    translational_order: int = 3
+    rotational_hp: FirstOrderParams = FirstOrderParams(omega_b=0.5)
+    tilt: TiltParams = TiltParams()
+    scale_translational: float = 1 / 5
+    scale_rotational: float = 1 / 2
+
+    def __post_init__(self):
+        if self.translational_order not in (2, 3):
+            raise ValueError(f"translational_order must be 2 or 3, got {self.translational_order!r}")
+        check_range("scale_translational", self.scale_translational, 0, 1, closed=True)
+        check_range("scale_rotational", self.scale_rotational, 0, 1, closed=True)
+
+
+@dataclass(frozen=True)
+class FuzzyParams(_Params):
+    """The two Mamdani units of Fig. 3 and their scale and filter blocks.
+
+    ``scale_translational`` (m/s^2 per output unit) and ``scale_rotational``
+    (rad/s per output unit) are the "fuzzy scale" blocks; the fuzzy outputs
+    span [-4, 4] (sets 4N..4P). Breakpoints: :mod:`hexmca.blocks.fuzzy`.
+    """
+
+    scale_translational: float = 0.5
+    scale_rotational: float = math.radians(0.5)
+    # low-pass that splits the scaled A1 into its tilt share A2 (Fig. 3a); its
+    # own cut-off, faster than the classical tilt low-pass, keeps the fuzzy
+    # feedback loop free of the lag that made it limit-cycle (docs/assumptions.md)
+    tilt_lowpass: SecondOrderParams = SecondOrderParams(omega_n=6.0, zeta=1.0)
+    error_full_scale: float = 2.0        # normalised error where LN/LP reach 1
+    rotational_dead_zone: float = 1.0    # normalised error below which the rotational unit outputs 0
+
+    def __post_init__(self):
+        if not isinstance(self.tilt_lowpass, SecondOrderParams):
+            raise ValueError("tilt_lowpass must be a SecondOrderParams")
+        check_nonnegative("scale_translational", self.scale_translational, "m/s^2")
+        check_nonnegative("scale_rotational", self.scale_rotational, "rad/s")
+        check_positive("error_full_scale", self.error_full_scale)
+        check_range("rotational_dead_zone", self.rotational_dead_zone, 0, self.error_full_scale,
+                    closed=False)
+

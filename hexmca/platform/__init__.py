@@ -1,0 +1,34 @@
+"""Stewart platform: geometry, limits, inverse and forward kinematics."""
+from hexmca.platform.geometry import (
+    AXES,
+    PlatformGeometry,
+    PlatformLimits,
+    default_geometry,
+    symmetric_hexapod,
+)
+from hexmca.platform.kinematics import (
+    ForwardKinematicsError,
+    IKResult,
+    forward_kinematics,
+    inverse_kinematics,
+    jacobian,
+    leg_speeds,
+    normalised_displacement,
+    reach_along,
+)
+
+__all__ = [
+    "AXES",
+    "ForwardKinematicsError",
+    "IKResult",
+    "PlatformGeometry",
+    "PlatformLimits",
+    "default_geometry",
+    "forward_kinematics",
+    "inverse_kinematics",
+    "jacobian",
+    "leg_speeds",
+    "normalised_displacement",
+    "reach_along",
+    "symmetric_hexapod",
+]
