@@ -115,7 +115,7 @@ class ClassicalParams(_Params):
     (docs/assumptions.md); the paper does not publish its values.
     """
 
-    translational_hp: SecondOrderParams = SecondOrderParams(omega_n=4.0, zeta=1.0)
+    translational_hp: SecondOrderParams = SecondOrderParams(omega_n=6.0, zeta=1.0)
     translational_hp_first: FirstOrderParams = FirstOrderParams(omega_b=0.5)
     translational_order: int = 3
     rotational_hp: FirstOrderParams = FirstOrderParams(omega_b=0.5)
@@ -140,18 +140,28 @@ class FuzzyParams(_Params):
     """
 
     scale_translational: float = 0.5
-    scale_rotational: float = math.radians(0.5)
-    # low-pass that splits the scaled A1 into its tilt share A2 (Fig. 3a); its
-    # own cut-off, faster than the classical tilt low-pass, keeps the fuzzy
-    # feedback loop free of the lag that made it limit-cycle (docs/assumptions.md)
+    # fuzzy scale of A1's high-pass share, which reaches the platform's
+    # acceleration directly (the washout is biproper): kept small so that a
+    # saturated A1 (4 units) cannot push the legs past 2 m/s^2 (docs/assumptions.md)
+    scale_translational_hp: float = 0.15
+    scale_rotational: float = math.radians(1.0)
+    # low-pass that gives A1's tilt share A2 (Fig. 3a "LP / g"); its own
+    # cut-off, faster than the classical tilt low-pass: a slow one made the
+    # fuzzy loop limit-cycle (docs/assumptions.md)
     tilt_lowpass: SecondOrderParams = SecondOrderParams(omega_n=6.0, zeta=1.0)
+    # first-order lag (s) on the fuzzy outputs that enter biproper channels
+    # (A1's high-pass share, A3): without it a jump of A3 reaches the pitch rate
+    # within one step and the legs exceed 2 m/s^2 (docs/assumptions.md)
+    smoothing_tau: float = 0.15
     error_full_scale: float = 2.0        # normalised error where LN/LP reach 1
     rotational_dead_zone: float = 1.0    # normalised error below which the rotational unit outputs 0
 
     def __post_init__(self):
         if not isinstance(self.tilt_lowpass, SecondOrderParams):
             raise ValueError("tilt_lowpass must be a SecondOrderParams")
+        check_positive("smoothing_tau", self.smoothing_tau, "s")
         check_nonnegative("scale_translational", self.scale_translational, "m/s^2")
+        check_nonnegative("scale_translational_hp", self.scale_translational_hp, "m/s^2")
         check_nonnegative("scale_rotational", self.scale_rotational, "rad/s")
         check_positive("error_full_scale", self.error_full_scale)
         check_range("rotational_dead_zone", self.rotational_dead_zone, 0, self.error_full_scale,

@@ -13,8 +13,6 @@ its rate), so it is a discrete-time ``NonlinearIOSystem``.
 """
 from __future__ import annotations
 
-import math
-
 import control as ct
 import numpy as np
 
@@ -29,12 +27,28 @@ def tilt_target(f, sign: float = -1.0):
     return sign * np.arcsin(np.minimum(np.maximum(f / G, -1.0), 1.0))
 
 
+def discrete_stopping_speed(distance, accel, dt):
+    """Largest speed from which braking at ``accel`` per step of ``dt`` stops
+    within ``distance`` (all >= 0), for the update x += v dt.
+
+    Speeds v = (n + f) a dt with integer n and 0 <= f <= 1 brake through
+    v, v - a dt, ..., f a dt, covering dt^2 a ((n + 1) f + n (n + 1) / 2).
+    The largest n with n (n + 1) / 2 <= D = distance / (a dt^2), then the
+    largest f, give the bound exactly. (The continuous bound sqrt(2 a d)
+    overshoots by about v dt / 2.)
+    """
+    d = distance / (accel * dt * dt)
+    n = np.floor(np.sqrt(0.25 + 2.0 * d) - 0.5)
+    f = np.minimum(1.0, (d - 0.5 * n * (n + 1)) / (n + 1))
+    return accel * dt * (n + f)
+
+
 def rate_limited_step(theta, rate, target, dt, rate_limit, accel_limit):
     """One step of the tilt rate (and acceleration) limiter.
 
     Returns the next (angle, rate). With an acceleration limit the rate is
-    also bounded by the stopping condition sqrt(2 a |error|), so the angle
-    does not overshoot its target.
+    also bounded by the discrete stopping condition, so the angle does not
+    overshoot its target.
     """
     # np.clip on purpose: it propagates NaN, where min(hi, max(lo, nan))
     # would silently return lo. A NaN target yields a NaN angle, which the
@@ -42,7 +56,7 @@ def rate_limited_step(theta, rate, target, dt, rate_limit, accel_limit):
     err = target - theta
     want = np.clip(err / dt, -rate_limit, rate_limit)
     if accel_limit is not None:
-        stop = math.sqrt(2.0 * accel_limit * abs(err)) if np.isfinite(err) else np.nan
+        stop = discrete_stopping_speed(abs(err), accel_limit, dt)
         want = np.clip(want, -stop, stop)
         dv = accel_limit * dt
         want = np.clip(want, rate - dv, rate + dv)

@@ -19,16 +19,22 @@ Signal flow (longitudinal names)::
 Adaptive MCAs add: e_sf = sf_x_vehicle - sf_x_platform, e_av = av_y_vehicle -
 av_y_platform; d = d_joint (proposed) or d_cart = max(|x|/x_lim, |pitch|/
 pitch_lim) (previous, Cartesian); the fuzzy units give A1 = F_t(e_sf, d) and
-A3 = F_r(e_av, d). A1, scaled, is added to the translational input, so its
-high-pass part reaches the surge channel and its low-pass part, divided by g
-(through asin), the tilt channel: that low-pass share is the paper's A2. A3,
-scaled, is added to the rotational input and high-passed there.
+A3 = F_r(e_av, d). A1 scaled by ``scale_translational_hp`` is added to the
+translational input and high-passed there by the washout (Fig. 3a's "HP"
+share). A1 scaled by ``scale_translational``, low-passed (``tilt_lowpass``) and
+divided by g is the paper's A2, a tilt angle added beside the classical
+rate-limited tilt (Fig. 3a's "LP / g" share). The fuzzy outputs entering the
+biproper channels (A1's high-pass share, A3) first pass a first-order lag
+(``smoothing_tau``), which bounds the platform's angular and linear
+acceleration when a fuzzy output jumps. A3, scaled, is added to the
+rotational input and high-passed there.
 
 Algebraic loops: the platform's sensed rate depends on the same step's fuzzy
 output through biproper blocks (the rotational high-pass and the canal
 model have a direct feed-through). Each fuzzy output therefore passes through
-a one-sample delay (``A1_d``, ``A3_d``): the correction applied at step k is
-computed from the errors of step k-1. At dt = 0.01 s this delay is far below
+a strictly proper block: the one-sample delay ``A1_d`` (tilt share) and the
+smoothing lags ``A1_f``, ``A3_f`` (ZOH-sampled, so D = 0): the correction
+applied at step k is computed from the errors of step k-1 or earlier. At dt = 0.01 s this delay is far below
 the loop's time constants.
 
 All LTI blocks are sampled with zero-order hold, which keeps strictly proper
@@ -98,7 +104,7 @@ def _platform_cues(ch: Channel, dt, adaptive: bool, name="platform_cues"):
                     name=name)
 
 
-def _fuzzy_tilt(ch: Channel, p: ClassicalParams, fuzzy: FuzzyParams, dt):
+def _fuzzy_tilt(ch: Channel, fuzzy: FuzzyParams, dt):
     """A2: the low-pass part of the scaled fuzzy output, divided by g, as a
     tilt angle (rad) and its rate (rad/s): tilt_sign k_t LP(s) / G and s times
     it (both proper), with the fuzzy tilt low-pass ``fuzzy.tilt_lowpass``."""
@@ -109,6 +115,12 @@ def _fuzzy_tilt(ch: Channel, p: ClassicalParams, fuzzy: FuzzyParams, dt):
     c = [[k * w * w, 0.0], [0.0, k * w * w]]
     return finish(a, [[0.0], [1.0]], c, [[0.0], [0.0]], dt, ["A1_d"], ["A2", "A2_dot"],
                   "fuzzy_tilt")
+
+
+def _lag(tau, dt, inp, out, name):
+    """First-order lag 1 / (tau s + 1), ZOH-sampled: strictly proper, so it
+    also breaks the algebraic loop (see module doc)."""
+    return finish([[-1.0 / tau]], [[1.0 / tau]], [[1.0]], [[0.0]], dt, [inp], [out], name)
 
 
 def _cartesian_displacement(ch: Channel, geometry: PlatformGeometry, dt):
@@ -153,7 +165,7 @@ def _blocks(ch: Channel, p: ClassicalParams, otolith_p: OtolithParams, canal_p: 
     if not adaptive:
         blocks += [_gain(1.0, dt, "u_t", "u_tc", "pass_t"), _gain(1.0, dt, "u_r", "u_rc", "pass_r")]
     else:
-        blocks.append(_fuzzy_tilt(ch, p, fuzzy, dt))
+        blocks.append(_fuzzy_tilt(ch, fuzzy, dt))
     return blocks
 
 
@@ -194,10 +206,11 @@ def _adaptive(name, disp, params, fuzzy, dt, geometry, channel, otolith_params, 
         fuzzy_block(ft, inputs=("e_sf", disp), outputs=("A1", "A1_sat"), dt=dt, name="fuzzy_trans"),
         fuzzy_block(fr, inputs=("e_av", disp), outputs=("A3", "A3_sat"), dt=dt, name="fuzzy_rot"),
         _delay(dt, "A1", "A1_d", "delay_t"),
-        _delay(dt, "A3", "A3_d", "delay_r"),
-        ct.ss([], [], [], [[1.0, fuzzy.scale_translational]], dt, inputs=["u_t", "A1_d"],
+        _lag(fuzzy.smoothing_tau, dt, "A1", "A1_f", "smoothing_t"),
+        _lag(fuzzy.smoothing_tau, dt, "A3", "A3_f", "smoothing_r"),
+        ct.ss([], [], [], [[1.0, fuzzy.scale_translational_hp]], dt, inputs=["u_t", "A1_f"],
               outputs=["u_tc"], name="fuzzy_scale_t"),
-        ct.ss([], [], [], [[1.0, fuzzy.scale_rotational]], dt, inputs=["u_r", "A3_d"],
+        ct.ss([], [], [], [[1.0, fuzzy.scale_rotational]], dt, inputs=["u_r", "A3_f"],
               outputs=["u_rc"], name="fuzzy_scale_r"),
     ]
     if disp == "d_cart":

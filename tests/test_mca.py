@@ -1,0 +1,118 @@
+"""The three MCA diagrams: wiring, channel directions, the two engines, Table III."""
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+
+from hexmca.compare import run
+from hexmca.engine import CompiledDiagram
+from hexmca.mca import MCA_NAMES, build
+from hexmca.mca.simulate import scenario_inputs, simulate
+from hexmca.metrics import score
+from hexmca.scenario import read_scenario
+from tests.test_scenario import DATA
+
+
+@pytest.mark.parametrize("name", MCA_NAMES)
+def test_every_block_input_is_connected(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")   # python-control warns on unconnected/unused signals
+        sys = build(name)
+    fed = np.any(sys.connect_map != 0, axis=1) | np.any(sys.input_map != 0, axis=1)
+    labels = [f"{b.name}.{u}" for b in sys.syslist for u in b.input_labels]
+    assert fed.all(), [lab for lab, f in zip(labels, fed, strict=True) if not f]
+    assert sys.isdtime(strict=True) and sys.dt == 0.01
+
+
+def step_response(name, which, amp, seconds=8.0):
+    sys = build(name)
+    n = int(seconds / sys.dt)
+    u = np.zeros((2, n))
+    u[which, 10:] = amp
+    y = CompiledDiagram(sys).simulate(u)
+    return {lab: y[i] for i, lab in enumerate(sys.output_labels)}
+
+
+@pytest.mark.parametrize("name", MCA_NAMES)
+def test_surge_step_directions(name):
+    """+1 m/s^2 forward: the platform surges forward, then tilts nose-up
+    (negative pitch in ISO 8855) so gravity supplies the sustained force."""
+    r = step_response(name, 0, 1.0)
+    k = 50   # 0.4 s after the step
+    assert r["a_x"][11] > 0 and r["x"][k] > 0
+    assert r["theta_tilt"][-1] < 0
+    assert r["f_x"][-1] > 0 and r["sf_x_platform"][-1] > 0
+    assert r["sf_x_vehicle"][-1] > 0
+
+
+@pytest.mark.parametrize("name", MCA_NAMES)
+def test_pitch_rate_step_directions(name):
+    """+1 rad/s pitch rate (nose down): platform pitch rate and angle positive."""
+    r = step_response(name, 1, 0.05, seconds=2.0)
+    assert r["omega_y_p"][12] > 0 and r["pitch"][-1] > 0 and r["av_y_platform"][12] > 0
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return read_scenario(DATA, dt=0.01)
+
+
+@pytest.mark.parametrize("name", MCA_NAMES)
+def test_compiled_engine_matches_input_output_response(name, scenario):
+    """Same difference equations: agreement to round-off (<= 1e-9) on every
+    output. The first 30 s of the shipped scenario (braking, corner, gear
+    shifts); the whole 140 s runs in `hexmca compare --engine iosys`."""
+    sys = build(name)
+    n = 3000
+    u = scenario_inputs(scenario)[:, :n]
+    ref = ct.input_output_response(sys, np.arange(n) * sys.dt, u).outputs
+    fast = CompiledDiagram(sys).simulate(u)
+    assert np.max(np.abs(fast - ref)) <= 1e-9
+
+
+def test_simulate_returns_named_result(scenario):
+    short = type(scenario)(scenario.t[:200], scenario.accel[:200], scenario.omega[:200], "short")
+    r = simulate(build("classical"), short)
+    df = r.to_pandas()
+    assert {"t", "x", "pitch", "l1", "sf_x_vehicle", "av_y_platform"} <= set(df.columns)
+    assert len(df) == 200
+    with pytest.raises(KeyError, match="available"):
+        r["nope"]
+
+
+def test_engine_detects_algebraic_loops():
+    # a nonlinear static block keeps python-control from solving the loop itself
+    a = ct.nlsys(None, lambda t, x, u, p: u, inputs="u", outputs="y", dt=0.01, name="a")
+    b = ct.ss([], [], [], [[0.5]], 0.01, inputs="y", outputs="u2", name="b")
+    c = ct.summing_junction(["r", "u2"], "u", dt=0.01, name="c")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sys = ct.interconnect([a, b, c], inputs="r", outputs="y")
+    with pytest.raises(ValueError, match="algebraic loop"):
+        CompiledDiagram(sys)
+
+
+@pytest.fixture(scope="module")
+def table(scenario):
+    return {name: score(run(name, scenario)) for name in MCA_NAMES}
+
+
+def test_table_iii_ordering(table):
+    """Paper Table III: the proposed MCA senses specific force best, the classical worst."""
+    rmse = {n: table[n]["full"]["sf_x_rmse"] for n in MCA_NAMES}
+    corr = {n: table[n]["full"]["sf_x_corr"] for n in MCA_NAMES}
+    assert rmse["adaptive_joint"] < rmse["adaptive_cartesian"] < rmse["classical"]
+    assert corr["adaptive_joint"] > corr["adaptive_cartesian"] > corr["classical"]
+    wrmse = {n: table[n]["window"]["sf_x_rmse"] for n in MCA_NAMES}
+    assert wrmse["adaptive_joint"] < wrmse["adaptive_cartesian"] < wrmse["classical"]
+
+
+def test_joint_mca_uses_more_workspace_and_nobody_breaks_limits(table):
+    ws = {n: table[n]["workspace"] for n in MCA_NAMES}
+    assert ws["adaptive_joint"]["leg_stroke_peak"] > ws["adaptive_cartesian"]["leg_stroke_peak"]
+    assert ws["adaptive_joint"]["displacement_peak"] > ws["adaptive_cartesian"]["displacement_peak"]
+    for n in MCA_NAMES:
+        assert ws[n]["violations"] == 0, n
+        assert ws[n]["displacement_peak"] < 1.0
+        assert ws[n]["leg_speed_peak"] < 1.5 and ws[n]["leg_accel_peak"] < 2.0
