@@ -60,20 +60,20 @@ def format_table(metrics: dict) -> str:
     """Table III layout: ours over the whole run and 40-65 s, the paper's beside."""
     lines = [
         "Table III (ours: shipped scenario; paper: its Rigs of Rods drive)",
-        f"{'index':<12}{'MCA':<32}{'ours full':>10}{'ours 40-65':>11}{'paper':>9}",
+        f"{'index':<15}{'MCA':<32}{'ours full':>10}{'ours 40-65':>11}{'paper':>9}",
     ]
     for key, title in (("sf_x_rmse", "RMSE SSF x"), ("av_y_rmse", "RMSE SAV pitch"),
                        ("sf_x_corr", "CC SSF x"), ("av_y_corr", "CC SAV pitch")):
         for name in MCA_NAMES:
             m = metrics["mcas"][name]
-            lines.append(f"{title:<12}{LABELS[name]:<32}{m['full'][key]:>10.4f}"
+            lines.append(f"{title:<15}{LABELS[name]:<32}{m['full'][key]:>10.4f}"
                          f"{m['window'][key]:>11.4f}{PAPER_TABLE_III[name][key]:>9.4f}")
     lines.append("")
-    lines.append(f"{'workspace':<12}{'MCA':<32}{'stroke':>8}{'joint':>8}{'v_leg':>8}{'a_leg':>8}"
+    lines.append(f"{'workspace':<15}{'MCA':<32}{'stroke':>8}{'joint':>8}{'v_leg':>8}{'a_leg':>8}"
                  f"{'viol.':>7}")
     for name in MCA_NAMES:
         w = metrics["mcas"][name]["workspace"]
-        lines.append(f"{'':<12}{LABELS[name]:<32}{w['leg_stroke_peak']:>8.3f}"
+        lines.append(f"{'':<15}{LABELS[name]:<32}{w['leg_stroke_peak']:>8.3f}"
                      f"{w['joint_angle_peak']:>8.3f}{w['leg_speed_peak']:>8.3f}"
                      f"{w['leg_accel_peak']:>8.3f}{w['violations']:>7d}")
     lines.append("stroke, joint: peak fraction of the limit; v_leg m/s, a_leg m/s^2; "
