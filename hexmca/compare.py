@@ -44,11 +44,12 @@ def write_csv(path: Path, result: MCAResult, scenario: Scenario) -> None:
         cols[c] = scenario.omega[:, k]
     cols["f_x_vehicle"] = result["f_x_veh"]
     cols.update({"x": result["x"], "y": z, "z": z, "roll": z, "pitch": result["pitch"], "yaw": z})
-    for pre in ("l", "beta_u", "beta_l"):
+    for pre in ("l", "cmd_l", "beta_u", "beta_l"):
         cols.update({f"{pre}{i}": result[f"{pre}{i}"] for i in range(1, 7)})
     cols["f_x"] = result["f_x"]
     for c in ("sf_x_vehicle", "sf_x_platform", "av_y_vehicle", "av_y_platform", "d_joint"):
         cols[c] = result[c]
+    cols["safety_flags"] = result["safety_flags"]
     for c in ("A1", "A2", "A3"):
         if c in result:
             cols[c] = result[c]
@@ -78,6 +79,13 @@ def format_table(metrics: dict) -> str:
                      f"{w['leg_accel_peak']:>8.3f}{w['violations']:>7d}")
     lines.append("stroke, joint: peak fraction of the limit; v_leg m/s, a_leg m/s^2; "
                  "viol.: samples beyond any Table I limit")
+    lines.append("")
+    lines.append(f"{'safety stage':<15}{'MCA':<32}{'interventions':>14}{'cmd viol.':>10}{'max |cmd-raw| m':>17}")
+    for name in MCA_NAMES:
+        sf = metrics["mcas"][name].get("safety")
+        if sf:
+            lines.append(f"{'':<15}{LABELS[name]:<32}{sf['interventions']['samples']:>14d}"
+                         f"{sf['command']['violations']:>10d}{sf['max_command_deviation']:>17.2e}")
     return "\n".join(lines)
 
 

@@ -68,47 +68,57 @@ class CompiledDiagram:
             return bool(np.any(block.D != 0))
         return True
 
+    def initial_state(self) -> np.ndarray:
+        """The diagram's zero state (every hexmca block is at rest at 0)."""
+        return np.zeros(self.nstates)
+
+    def _prepare(self):
+        blocks = self.blocks
+        self._lti = [isinstance(b, ct.StateSpace) for b in blocks]
+        self._mats = [(b.A, b.B, b.C, b.D) if self._lti[i] else None for i, b in enumerate(blocks)]
+        self._y_all = np.zeros(self._n_out)
+        self._u_all = np.zeros(sum(b.ninputs for b in blocks))
+
+    def step(self, t: float, x: np.ndarray, uk: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One sample: outputs y[k] and the next state x[k+1] for state x[k], input u[k]."""
+        if not hasattr(self, "_y_all"):
+            self._prepare()
+        blocks, gather = self.blocks, self._gather
+        in_sl, out_sl, st_sl = self._in_sl, self._out_sl, self._st_sl
+        lti, mats, y_all, u_all = self._lti, self._mats, self._y_all, self._u_all
+        for i in self._state_only:
+            y_all[out_sl[i]] = mats[i][2] @ x[st_sl[i]]
+        for i in self._ft_order:
+            cols, gain, ext = gather[i]
+            ui = gain @ y_all[cols] + ext @ uk
+            u_all[in_sl[i]] = ui
+            xi = x[st_sl[i]]
+            if lti[i]:
+                _, _, c, d = mats[i]
+                y_all[out_sl[i]] = c @ xi + d @ ui
+            else:
+                y_all[out_sl[i]] = blocks[i]._out(t, xi, ui)
+        for i in self._state_only:
+            cols, gain, ext = gather[i]
+            u_all[in_sl[i]] = gain @ y_all[cols] + ext @ uk
+        x_next = np.empty_like(x)
+        for i in self.order:
+            if blocks[i].nstates:
+                xi = x[st_sl[i]]
+                ui = u_all[in_sl[i]]
+                if lti[i]:
+                    a, b, _, _ = mats[i]
+                    x_next[st_sl[i]] = a @ xi + b @ ui
+                else:
+                    x_next[st_sl[i]] = blocks[i]._rhs(t, xi, ui)
+        return self._out_map @ np.concatenate([y_all, u_all]), x_next
+
     def simulate(self, u: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray:
         """Outputs (n_outputs, N) for inputs ``u`` (n_inputs, N), from ``x0`` (default 0)."""
         u = np.atleast_2d(np.asarray(u, float))
         n = u.shape[1]
-        x = np.zeros(self.nstates) if x0 is None else np.array(x0, float)
-        y_all = np.zeros(self._n_out)
-        u_all = np.zeros(sum(b.ninputs for b in self.blocks))
+        x = self.initial_state() if x0 is None else np.array(x0, float)
         out = np.empty((len(self.output_labels), n))
-        x_next = np.empty_like(x)
-        blocks, order, gather = self.blocks, self.order, self._gather
-        in_sl, out_sl, st_sl = self._in_sl, self._out_sl, self._st_sl
-        lti = [isinstance(b, ct.StateSpace) for b in blocks]
-        mats = [(b.A, b.B, b.C, b.D) if lti[i] else None for i, b in enumerate(blocks)]
-        state_only, ft_order = self._state_only, self._ft_order
         for k in range(n):
-            t = k * self.dt
-            uk = u[:, k]
-            for i in state_only:
-                y_all[out_sl[i]] = mats[i][2] @ x[st_sl[i]]
-            for i in ft_order:
-                cols, gain, ext = gather[i]
-                ui = gain @ y_all[cols] + ext @ uk
-                u_all[in_sl[i]] = ui
-                xi = x[st_sl[i]]
-                if lti[i]:
-                    a, b, c, d = mats[i]
-                    y_all[out_sl[i]] = c @ xi + d @ ui
-                else:
-                    y_all[out_sl[i]] = blocks[i]._out(t, xi, ui)
-            for i in state_only:
-                cols, gain, ext = gather[i]
-                u_all[in_sl[i]] = gain @ y_all[cols] + ext @ uk
-            for i in order:
-                if blocks[i].nstates:
-                    xi = x[st_sl[i]]
-                    ui = u_all[in_sl[i]]
-                    if lti[i]:
-                        a, b, c, d = mats[i]
-                        x_next[st_sl[i]] = a @ xi + b @ ui
-                    else:
-                        x_next[st_sl[i]] = blocks[i]._rhs(t, xi, ui)
-            out[:, k] = self._out_map @ np.concatenate([y_all, u_all])
-            x, x_next = x_next, x
+            out[:, k], x = self.step(k * self.dt, x, u[:, k])
         return out

@@ -5,6 +5,21 @@ vehicle driver *for the scaled vehicle motion* (scale factors 1/5 and 1/2, the
 same for every MCA): ``sf_x_vehicle`` is the otolith's response to the scaled
 vehicle specific force, ``av_y_vehicle`` the canal's response to the scaled
 vehicle pitch rate. RMSE is in m/s^2 and rad/s; the correlation is Pearson's.
+
+``metrics.json`` (``hexmca compare``), per MCA:
+
+* ``full``, ``window`` (40-65 s): ``sf_x_rmse``, ``sf_x_corr``, ``av_y_rmse``, ``av_y_corr``;
+* ``workspace``, the MCA's raw use (the research question): ``leg_stroke_peak``
+  and ``joint_angle_peak`` (fractions of the limit), ``leg_speed_peak`` (m/s),
+  ``leg_accel_peak`` (m/s^2), ``displacement_peak`` (largest normalised
+  displacement), ``x_peak`` (m), ``pitch_peak`` (rad), ``violations``
+  (samples beyond any Table I limit);
+* ``safety``, what a platform receives after the safety stage:
+  ``command`` (the same leg checks on ``cmd_l1..6``, by finite differences),
+  ``interventions`` (samples per kind: pose_scaled, speed, acceleration,
+  stopping_distance, non_finite; ``samples`` with any), ``min_pose_scale``,
+  ``max_command_deviation`` (m, largest |cmd - raw leg|);
+* ``seconds``: simulation time.
 """
 from __future__ import annotations
 
@@ -34,11 +49,26 @@ def fidelity(result: MCAResult, mask=slice(None)) -> dict:
             "av_y_rmse": rmse(av, ap), "av_y_corr": correlation(av, ap)}
 
 
-def workspace(result: MCAResult, geometry: PlatformGeometry | None = None) -> dict:
-    """Peak use of each Table I limit, from the commanded leg lengths and joint angles.
+def leg_limit_check(legs: np.ndarray, dt: float, geometry: PlatformGeometry) -> dict:
+    """Peaks and violations of leg length, speed and acceleration (6, N),
+    by finite differences of the legs themselves (backward speed, central
+    acceleration)."""
+    lim = geometry.limits
+    speed = np.diff(legs, axis=1, prepend=legs[:, :1]) / dt
+    accel = np.zeros_like(legs)
+    accel[:, 1:-1] = (legs[:, 2:] - 2 * legs[:, 1:-1] + legs[:, :-2]) / dt**2
+    bad = ((legs < lim.leg_length_min) | (legs > lim.leg_length_max) | ~np.isfinite(legs)
+           | (np.abs(speed) > lim.leg_speed) | (np.abs(accel) > lim.leg_acceleration)).any(axis=0)
+    return {"leg_stroke_peak": float((np.abs(legs - lim.leg_mid) / lim.half_stroke).max()),
+            "leg_speed_peak": float(np.abs(speed).max()),
+            "leg_accel_peak": float(np.abs(accel).max()),
+            "bad": bad}
 
-    Leg speed and acceleration are finite differences of the leg lengths
-    (backward and central), i.e. of the commands themselves.
+
+def workspace(result: MCAResult, geometry: PlatformGeometry | None = None) -> dict:
+    """The MCA's raw workspace use: peak use of each Table I limit, from the
+    legs and passive-joint angles of the MCA's own pose (before the safety stage).
+
     ``violations`` counts samples at which any leg length, speed,
     acceleration or passive-joint angle lies beyond its limit.
     """
@@ -48,18 +78,13 @@ def workspace(result: MCAResult, geometry: PlatformGeometry | None = None) -> di
     legs = np.array([result[f"l{i}"] for i in range(1, 7)])
     up = np.array([result[f"beta_u{i}"] for i in range(1, 7)])
     lo = np.array([result[f"beta_l{i}"] for i in range(1, 7)])
-    speed = np.diff(legs, axis=1, prepend=legs[:, :1]) / dt
-    accel = np.zeros_like(legs)
-    accel[:, 1:-1] = (legs[:, 2:] - 2 * legs[:, 1:-1] + legs[:, :-2]) / dt**2
-    bad = ((legs < lim.leg_length_min) | (legs > lim.leg_length_max)
-           | (np.abs(speed) > lim.leg_speed) | (np.abs(accel) > lim.leg_acceleration)
-           | (np.abs(up) > lim.upper_joint_angle) | (np.abs(lo) > lim.lower_joint_angle)).any(axis=0)
+    chk = leg_limit_check(legs, dt, geometry)
+    bad = chk.pop("bad") | ((np.abs(up) > lim.upper_joint_angle)
+                            | (np.abs(lo) > lim.lower_joint_angle)).any(axis=0)
     return {
-        "leg_stroke_peak": float((np.abs(legs - lim.leg_mid) / lim.half_stroke).max()),
+        **chk,
         "joint_angle_peak": float(max(np.abs(up).max() / lim.upper_joint_angle,
                                       np.abs(lo).max() / lim.lower_joint_angle)),
-        "leg_speed_peak": float(np.abs(speed).max()),
-        "leg_accel_peak": float(np.abs(accel).max()),
         "displacement_peak": float(result["d_joint"].max()),
         "x_peak": float(np.abs(result["x"]).max()),
         "pitch_peak": float(np.abs(result["pitch"]).max()),
@@ -67,11 +92,33 @@ def workspace(result: MCAResult, geometry: PlatformGeometry | None = None) -> di
     }
 
 
+def safety(result: MCAResult, geometry: PlatformGeometry | None = None) -> dict:
+    """What the platform receives: the limited commands ``cmd_l*`` checked by
+    finite differences, and the limiter's interventions by kind."""
+    from hexmca.safety.limiter import FLAG_NAMES
+
+    geometry = geometry or default_geometry()
+    dt = float(result.t[1] - result.t[0])
+    cmd = np.array([result[f"cmd_l{i}"] for i in range(1, 7)])
+    chk = leg_limit_check(cmd, dt, geometry)
+    bad = chk.pop("bad")
+    flags = result["safety_flags"].astype(int)
+    interventions = {name: int(np.count_nonzero(flags & bit)) for bit, name in FLAG_NAMES.items()}
+    interventions["samples"] = int(np.count_nonzero(flags))
+    return {"command": {**chk, "violations": int(bad.sum())},
+            "interventions": interventions,
+            "min_pose_scale": float(result["pose_scale"].min()),
+            "max_command_deviation": float(np.abs(cmd - np.array([result[f"l{i}"] for i in range(1, 7)])).max())}
+
+
 def score(result: MCAResult, window=WINDOW, geometry=None) -> dict:
-    """``{"full": ..., "window": ..., "workspace": ...}`` for one run."""
+    """``{"full", "window", "workspace", "safety"}`` for one run (see module doc)."""
     mask = (result.t >= window[0]) & (result.t <= window[1])
-    return {"full": fidelity(result), "window": fidelity(result, mask),
-            "workspace": workspace(result, geometry)}
+    out = {"full": fidelity(result), "window": fidelity(result, mask),
+           "workspace": workspace(result, geometry)}
+    if "cmd_l1" in result:
+        out["safety"] = safety(result, geometry)
+    return out
 
 
 # Table III of the paper (whole run of its Rigs of Rods drive, as published).

@@ -51,6 +51,7 @@ tests/test_fuzzy.py measures it.
 """
 from __future__ import annotations
 
+import math
 import warnings
 
 import control as ct
@@ -95,6 +96,13 @@ def _tri(x, abc):
     left = np.ones_like(x) if a == b else (x - a) / (b - a)
     right = np.ones_like(x) if b == c else (c - x) / (c - b)
     return np.maximum(0.0, np.minimum(left, right))
+
+
+def _tri_scalar(x: float, abc) -> float:
+    a, b, c = abc
+    left = 1.0 if a == b else (x - a) / (b - a)
+    right = 1.0 if b == c else (c - x) / (c - b)
+    return max(0.0, min(left, right))
 
 
 def mamdani_centroid(alpha: np.ndarray) -> np.ndarray:
@@ -161,7 +169,28 @@ class FuzzyUnit:
 
     def evaluate(self, error, displacement):
         """Output in [-4, 4] for the raw error (SI) and normalised displacement."""
+        if np.ndim(error) == 0 and np.ndim(displacement) == 0:
+            return self._evaluate_scalar(float(error) / self.error_scale, float(displacement))
         return self.evaluate_normalised(np.asarray(error, float) / self.error_scale, displacement)
+
+    def _evaluate_scalar(self, e: float, d: float) -> float:
+        """Same inference as :meth:`evaluate_normalised` for one point, with
+        Python floats for the memberships (the block's hot path)."""
+        if not (math.isfinite(e) and math.isfinite(d)):
+            return float("nan")
+        e = min(max(e, -self.full_scale), self.full_scale)
+        d = min(max(d, 0.0), 1.0)
+        mu_e = [_tri_scalar(e, abc) for abc in self.error_sets]
+        mu_d = [_tri_scalar(d, abc) for abc in DISPLACEMENT_BREAKPOINTS]
+        alpha = np.zeros((1, 9))
+        for i, md in enumerate(mu_d):
+            if md == 0.0:
+                continue
+            for j, me in enumerate(mu_e):
+                w = min(md, me)
+                k = _RULE_INDEX[i, j]
+                alpha[0, k] = max(alpha[0, k], w)
+        return float(mamdani_centroid(alpha)[0])
 
     def saturated(self, error, displacement) -> np.ndarray:
         """True where an input lies outside its universe (clamped to a shoulder)."""

@@ -14,7 +14,8 @@ Signal flow (longitudinal names)::
   (a_p, theta_rot + theta_tilt, rates) -> [platform cues] -> pitch, omega_y_p, f_x_p
   u_t -> [otolith] -> sf_x_vehicle      f_x_p -> [otolith] -> sf_x_platform
   u_r -> [canal]   -> av_y_vehicle      omega_y_p -> [canal] -> av_y_platform
-  (x_p, pitch) -> [IK] -> l1..l6, beta_u*, beta_l*, d_joint
+  (x_p, pitch) -> [IK] -> l1..l6, beta_u*, beta_l*, d_joint   (the MCA's raw workspace use)
+  (x_p, pitch) -> [safety: pose guard, IK, leg limiter] -> cmd_l1..cmd_l6   (the commands)
 
 Adaptive MCAs add: e_sf = sf_x_vehicle - sf_x_platform, e_av = av_y_vehicle -
 av_y_platform; d = d_joint (proposed) or d_cart = max(|x|/x_lim, |pitch|/
@@ -56,7 +57,9 @@ from hexmca.blocks.washout import lowpass2, rotational_washout, translational_wa
 from hexmca.conventions import G
 from hexmca.parameters import CanalParams, ClassicalParams, FuzzyParams, OtolithParams
 from hexmca.platform import PlatformGeometry, default_geometry
+from hexmca.safety.limiter import safety_block
 
+CMD_SIGNALS = [f"cmd_l{i}" for i in range(1, 7)]
 MCA_NAMES = ("classical", "adaptive_cartesian", "adaptive_joint")
 DEFAULT_DT = 0.01
 
@@ -161,6 +164,7 @@ def _blocks(ch: Channel, p: ClassicalParams, otolith_p: OtolithParams, canal_p: 
         semicircular_canal(canal_p, dt, inputs=ch.w_out, outputs=f"{ch.av}_platform",
                            name="canal_platform"),
         ik_block(geometry, dofs=(t, r), dt=dt, name="ik"),
+        safety_block(geometry, dt, dofs=(t, r), name="safety"),
     ]
     if not adaptive:
         blocks += [_gain(1.0, dt, "u_t", "u_tc", "pass_t"), _gain(1.0, dt, "u_r", "u_rc", "pass_r")]
@@ -173,7 +177,8 @@ def _outputs(ch: Channel, adaptive: bool, disp: str | None):
     t, r = ch.trans, ch.rot
     outs = ["u_t", "u_r", t, f"v_{t}", f"a_{t}", r, ch.w_out, ch.f_out, "theta_tilt", "theta_rot",
             f"{ch.sf}_vehicle", f"{ch.sf}_platform", f"{ch.av}_vehicle", f"{ch.av}_platform",
-            *LEG_SIGNALS, *UPPER_SIGNALS, *LOWER_SIGNALS, "d_joint"]
+            *LEG_SIGNALS, *UPPER_SIGNALS, *LOWER_SIGNALS, "d_joint",
+            *CMD_SIGNALS, "safety_flags", "pose_scale"]
     if adaptive:
         outs += ["e_sf", "e_av", "A1", "A2", "A3", "A1_sat", "A3_sat", "u_tc", "u_rc"]
         if disp == "d_cart":

@@ -46,8 +46,16 @@ def _as_poses(poses) -> tuple[np.ndarray, bool]:
     return a, single
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b along the last axis (np.cross is slow on small arrays)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _angle_between(n: np.ndarray, u: np.ndarray) -> np.ndarray:
-    cross = np.linalg.norm(np.cross(n, u), axis=-1)
+    c = _cross(n, u)
+    cross = np.sqrt(np.sum(c * c, axis=-1))
     dot = np.sum(n * u, axis=-1)
     return np.arctan2(cross, dot)
 
@@ -72,7 +80,7 @@ def inverse_kinematics(geometry: PlatformGeometry, poses) -> IKResult:
     p = q[:, :3] + geometry.neutral_position                          # (N,3)
     a_base = np.einsum("nij,kj->nki", r, geometry.platform_joints)    # (N,6,3) Eq. (2)
     legs = p[:, None, :] + a_base - geometry.base_joints[None]        # Eq. (5)
-    lengths = np.linalg.norm(legs, axis=2)
+    lengths = np.sqrt(np.sum(legs * legs, axis=2))
     n = legs / lengths[..., None]
     axes = geometry.joint_axes
     upper_axis = np.einsum("nij,kj->nki", r, axes)                    # fixed in {P}
@@ -93,7 +101,7 @@ def jacobian(geometry: PlatformGeometry, poses) -> np.ndarray:
     r = matrix_from_euler_zyx(q[:, 3], q[:, 4], q[:, 5])
     e = euler_rate_matrix_zyx(q[:, 3], q[:, 4], q[:, 5])
     a_base = np.einsum("nij,kj->nki", r, geometry.platform_joints)
-    rot = np.cross(a_base, ik.directions)                             # (N,6,3)
+    rot = _cross(a_base, ik.directions)                               # (N,6,3)
     return np.concatenate([ik.directions, np.einsum("nki,nij->nkj", rot, e)], axis=2)
 
 

@@ -78,12 +78,7 @@ class Scenario:
         pitch = np.zeros(len(self.t))
         r = p = 0.0
         for k in range(len(h)):
-            wm = 0.5 * (w[k] + w[k + 1])
-            rd = wm[0] + (wm[1] * math.sin(r) + wm[2] * math.cos(r)) * math.tan(p)
-            pd = wm[1] * math.cos(r) - wm[2] * math.sin(r)
-            rm, pm = r + 0.5 * h[k] * rd, p + 0.5 * h[k] * pd
-            r += h[k] * (wm[0] + (wm[1] * math.sin(rm) + wm[2] * math.cos(rm)) * math.tan(pm))
-            p += h[k] * (wm[1] * math.cos(rm) - wm[2] * math.sin(rm))
+            r, p = attitude_step(r, p, w[k], w[k + 1], h[k])
             roll[k + 1], pitch[k + 1] = r, p
         return roll, pitch
 
@@ -96,10 +91,28 @@ class Scenario:
 
         The x component of R^T (0, 0, G) is -G sin(pitch) whatever the roll.
         """
-        return self.accel[:, 0] - G * np.sin(self.vehicle_pitch())
+        return specific_force_from(self.accel[:, 0], self.vehicle_pitch())
 
     def window(self, t0: float, t1: float) -> np.ndarray:
         return (self.t >= t0) & (self.t <= t1)
+
+
+def attitude_step(roll: float, pitch: float, w0, w1, h: float) -> tuple[float, float]:
+    """Advance roll and pitch over one step h from body rates w0 to w1
+    (midpoint rule on the Z-Y-X Euler kinematics); shared by the batch
+    :meth:`Scenario.vehicle_attitude` and the streaming interface."""
+    wm = 0.5 * (np.asarray(w0) + np.asarray(w1))
+    rd = wm[0] + (wm[1] * math.sin(roll) + wm[2] * math.cos(roll)) * math.tan(pitch)
+    pd = wm[1] * math.cos(roll) - wm[2] * math.sin(roll)
+    rm, pm = roll + 0.5 * h * rd, pitch + 0.5 * h * pd
+    roll += h * (wm[0] + (wm[1] * math.sin(rm) + wm[2] * math.cos(rm)) * math.tan(pm))
+    pitch += h * (wm[1] * math.cos(rm) - wm[2] * math.sin(rm))
+    return roll, pitch
+
+
+def specific_force_from(a_x, pitch):
+    """a_x - G sin(pitch), elementwise (batch and streaming share it)."""
+    return a_x - G * np.sin(pitch)
 
 
 def _fail(src, msg, line=None, col=None):
