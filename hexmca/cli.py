@@ -135,7 +135,47 @@ def build_parser() -> argparse.ArgumentParser:
                     help="compiled diagram (default) or control.input_output_response")
     sc.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     sc.set_defaults(func=_compare)
+    sb = sub.add_parser("bench", help="speed benchmark, or 'bench safety': the Monte-Carlo safety run")
+    sb.add_argument("what", nargs="?", default="speed", choices=("speed", "safety"))
+    sb.add_argument("--json", action="store_true", help="print one JSON object")
+    sb.add_argument("--seconds", type=_positive, default=None,
+                    help="scenario length per run (default: 140 s speed, 60 s safety)")
+    sb.add_argument("--count", type=_positive_int, default=1000, help="safety: random streams per MCA")
+    sb.add_argument("--sweep", type=_nonneg_int, default=1000, help="speed: parameter sets in the sweep (0: none)")
+    sb.set_defaults(func=_bench)
     return p
+
+
+def _positive(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return v
+
+
+def _positive_int(text):
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return v
+
+
+def _nonneg_int(text):
+    return 0 if text.strip() == "0" else _positive_int(text)
+
+
+def _bench(args) -> int:
+    from hexmca.bench import main_bench
+
+    if args.seconds is None:
+        args.seconds = 60.0 if args.what == "safety" else 140.0
+    return main_bench(args)
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,199 @@
+"""``hexmca bench``: speed measurements (issue 5) and ``hexmca bench safety``,
+the Monte-Carlo safety run (issue 6). Neither is part of the test run."""
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+from hexmca.engine import CompiledDiagram
+from hexmca.mca.diagrams import MCA_NAMES, build
+from hexmca.mca.simulate import scenario_inputs, simulate
+from hexmca.metrics import leg_limit_check
+from hexmca.platform import default_geometry, forward_kinematics, inverse_kinematics
+
+
+def _log(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def bench_speed(seconds_diagram: float = 140.0, sweep_count: int = 1000, sweep_seconds: float = 140.0) -> dict:
+    """Times of the diagram path (``input_output_response``) and the compiled
+    engine per MCA, their ratio and agreement, the streaming step's latency,
+    and a classical sweep, in one process."""
+    from hexmca.cli import DEFAULT_SCENARIO
+    from hexmca.scenario.io import read_scenario
+    from hexmca.streaming import StreamingMCA
+
+    scenario = read_scenario(DEFAULT_SCENARIO, dt=0.01)
+    n = round(seconds_diagram / 0.01) + 1
+    short = type(scenario)(scenario.t[:n], scenario.accel[:n], scenario.omega[:n], "bench")
+    out = {"cpu_count": os.cpu_count(), "scenario_seconds": float(short.t[-1]),
+           "diagram_s": {}, "compiled_s": {}, "fast_s": {}, "speedup": {}, "max_abs_diff": {},
+           "real_time_factor": {}}
+    for name in MCA_NAMES:
+        diagram = build(name)
+        _log(f"{name}: input_output_response on the diagram ({short.t[-1]:.0f} s) ...")
+        t0 = time.perf_counter()
+        ref = simulate(diagram, short)
+        t_diag = time.perf_counter() - t0
+        _log(f"{name}: compiled engine ...")
+        u = scenario_inputs(short)
+        t0 = time.perf_counter()
+        fast = CompiledDiagram(diagram).simulate(u)
+        t_fast = time.perf_counter() - t0
+        diff = max(float(np.max(np.abs(fast[i] - ref[lab]))) for i, lab in enumerate(diagram.output_labels))
+        out["diagram_s"][name] = t_diag
+        out["compiled_s"][name] = t_fast
+        out["fast_s"][name] = t_fast
+        out["speedup"][name] = t_diag / t_fast
+        out["max_abs_diff"][name] = diff
+        out["real_time_factor"][name] = float(short.t[-1]) / t_fast
+        _log(f"   diagram {t_diag:.2f} s, compiled {t_fast:.2f} s, x{t_diag / t_fast:.1f}, max diff {diff:.2e}")
+    _log("streaming step latency (adaptive_joint, 2000 samples) ...")
+    mca = StreamingMCA("adaptive_joint")
+    rows = np.column_stack([scenario.t, scenario.accel, scenario.omega])[:2000]
+    lat = []
+    for r in rows:
+        t0 = time.perf_counter()
+        mca.step(r)
+        lat.append(time.perf_counter() - t0)
+    lat = np.array(lat) * 1e6
+    out["step_us"] = {"p50": float(np.percentile(lat, 50)), "p99": float(np.percentile(lat, 99)),
+                      "max": float(lat.max())}
+    if sweep_count:
+        from hexmca.parameters import ClassicalParams, SecondOrderParams
+        from hexmca.sweep import sweep
+
+        m = round(sweep_seconds / 0.01) + 1
+        scn = type(scenario)(scenario.t[:m], scenario.accel[:m], scenario.omega[:m], "sweep")
+        rng = np.random.default_rng(0)
+        sets = [{"params": ClassicalParams(translational_hp=SecondOrderParams(float(w), 1.0))}
+                for w in rng.uniform(2.0, 8.0, sweep_count)]
+        _log(f"sweep: {sweep_count} classical parameter sets x {scn.t[-1]:.0f} s on a process pool ...")
+        t0 = time.perf_counter()
+        sweep("classical", sets, scn,
+              progress=lambda k, total: _log(f"   {k}/{total}") if k % max(1, total // 10) == 0 else None)
+        out["sweep_s"] = time.perf_counter() - t0
+        out["sweep_count"] = sweep_count
+        out["sweep_scenario_seconds"] = float(scn.t[-1])
+        out["sweep_1000_s"] = out["sweep_s"] * 1000 / sweep_count * 140.0 / float(scn.t[-1])
+    return out
+
+
+def random_vehicle_rows(rng, seconds: float = 60.0, dt: float = 0.01) -> np.ndarray:
+    """A random stream: steps and ramps of acceleration (to +-15 m/s^2) and
+    pitch rate (to +-3 rad/s), plus spikes, NaN bursts, wrong shapes, time
+    going backwards and gaps (the inputs of tests/test_streaming.py, longer)."""
+    n = int(seconds / dt)
+    rows, t, a, w = [], 0.0, 0.0, 0.0
+    for _ in range(n):
+        t += dt
+        r = rng.random()
+        if r < 0.01:
+            a, w = rng.uniform(-15, 15), rng.uniform(-3, 3)
+        row = [t, a, 0.0, 0.0, 0.0, w, 0.0]
+        if r > 0.995:
+            row[1] = rng.choice([60.0, -80.0, 1e6])
+        elif r > 0.99:
+            row[rng.integers(0, 7)] = np.nan
+        elif r > 0.988:
+            row = row[:3]
+        elif r > 0.986:
+            row[0] = t - 1.0
+        elif r > 0.985:
+            t += rng.uniform(0.05, 0.3)
+            row[0] = t
+        rows.append(row)
+    return rows
+
+
+def _one_safety_run(args):
+    name, seed, seconds = args
+    from hexmca.streaming import StreamingMCA
+
+    geometry = default_geometry()
+    lim = geometry.limits
+    rng = np.random.default_rng(seed)
+    mca = StreamingMCA(name)
+    legs = np.array([mca.step(r).legs for r in random_vehicle_rows(rng, seconds)]).T
+    legs = np.column_stack([geometry.neutral_leg_lengths, legs])
+    chk = leg_limit_check(legs, 0.01, geometry)
+    finite = bool(np.all(np.isfinite(legs)))
+    # passive joints of the commanded legs, by forward kinematics every 10th sample
+    worst_joint = 0.0
+    guess = np.zeros(6)
+    for k in range(0, legs.shape[1], 10):
+        guess = forward_kinematics(geometry, legs[:, k], guess=guess)
+        ik = inverse_kinematics(geometry, guess)
+        worst_joint = max(worst_joint, float(max(np.abs(ik.upper_joint_angles).max() / lim.upper_joint_angle,
+                                                 np.abs(ik.lower_joint_angles).max() / lim.lower_joint_angle)))
+    return {"violations": int(chk["bad"].sum()) + (0 if finite else 1),
+            "length_margin": float(min(legs.min() - lim.leg_length_min, lim.leg_length_max - legs.max())),
+            "speed_margin": lim.leg_speed - chk["leg_speed_peak"],
+            "accel_margin": lim.leg_acceleration - chk["leg_accel_peak"],
+            "joint_margin": 1.0 - worst_joint}
+
+
+def bench_safety(count: int = 1000, seconds: float = 60.0, executor=None) -> dict:
+    """``count`` random 60 s streams through every MCA and its safety stage."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    out = {"count": count, "seconds": seconds, "mcas": {}}
+    own = executor is None
+    executor = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
+    try:
+        for name in MCA_NAMES:
+            t0 = time.perf_counter()
+            res = list(executor.map(_one_safety_run, [(name, seed, seconds) for seed in range(count)]))
+            out["mcas"][name] = {
+                "violations": int(sum(r["violations"] for r in res)),
+                "worst_margin": {k: float(min(r[k] for r in res))
+                                 for k in ("length_margin", "speed_margin", "accel_margin", "joint_margin")},
+                "seconds": time.perf_counter() - t0,
+            }
+            _log(f"{name}: {count} runs, {out['mcas'][name]['violations']} violations, "
+                 f"worst margins {out['mcas'][name]['worst_margin']}")
+    finally:
+        if own:
+            executor.shutdown()
+    return out
+
+
+def main_bench(args) -> int:
+    if args.what == "safety":
+        res = bench_safety(args.count, args.seconds)
+    else:
+        res = bench_speed(args.seconds, args.sweep)
+    print(json.dumps(res, indent=2) if args.json else _format(res))
+    return 0
+
+
+def _format(res: dict) -> str:
+    if "step_us" not in res:
+        lines = [f"safety Monte-Carlo: {res['count']} random {res['seconds']:.0f} s streams per MCA"]
+        for n, m in res["mcas"].items():
+            w = m["worst_margin"]
+            lines.append(f"  {n:<20} violations {m['violations']:>4}   worst margins: "
+                         f"length {w['length_margin']:.4f} m, "
+                         f"speed {w['speed_margin']:.4f} m/s, accel {w['accel_margin']:.2e} m/s^2, "
+                         f"passive joints {w['joint_margin']:.3f} of the limit   ({m['seconds']:.0f} s)")
+        return "\n".join(lines)
+    lines = [f"hexmca bench ({res['cpu_count']} CPUs, {res['scenario_seconds']:.0f} s scenario at 100 Hz)"]
+    for n in MCA_NAMES:
+        lines.append(f"  {n:<20} diagram {res['diagram_s'][n]:7.2f} s   compiled {res['compiled_s'][n]:6.2f} s   "
+                     f"x{res['speedup'][n]:5.1f}   real time x{res['real_time_factor'][n]:5.1f}   "
+                     f"max |diff| {res['max_abs_diff'][n]:.1e}")
+    s = res["step_us"]
+    lines.append(f"  streaming step (adaptive_joint): p50 {s['p50']:.0f} us, p99 {s['p99']:.0f} us, "
+                 f"max {s['max']:.0f} us")
+    if "sweep_s" in res:
+        lines.append(f"  sweep: {res['sweep_count']} classical sets x {res['sweep_scenario_seconds']:.0f} s in "
+                     f"{res['sweep_s']:.1f} s (1000 x 140 s extrapolated: {res['sweep_1000_s']:.0f} s)")
+    return "\n".join(lines)
+
+
+__all__ = ["bench_safety", "bench_speed", "main_bench"]
