@@ -135,6 +135,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="compiled diagram (default) or control.input_output_response")
     sc.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     sc.set_defaults(func=_compare)
+    sf = sub.add_parser("bode", help="Bode data and plot of an MCA's linear channels")
+    sf.add_argument("--mca", default="classical", choices=("classical", "adaptive_cartesian", "adaptive_joint"))
+    sf.add_argument("--out", default="results", help="output directory (default: results)")
+    sf.set_defaults(func=_bode)
     sb = sub.add_parser("bench", help="speed benchmark, or 'bench safety': the Monte-Carlo safety run")
     sb.add_argument("what", nargs="?", default="speed", choices=("speed", "safety"))
     sb.add_argument("--json", action="store_true", help="print one JSON object")
@@ -168,6 +172,14 @@ def _positive_int(text):
 
 def _nonneg_int(text):
     return 0 if text.strip() == "0" else _positive_int(text)
+
+
+def _bode(args) -> int:
+    from hexmca.frequency import write_bode
+
+    for path in write_bode(Path(args.out), args.mca):
+        print(f"wrote {path}")
+    return 0
 
 
 def _bench(args) -> int:
