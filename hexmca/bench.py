@@ -131,7 +131,8 @@ def _one_safety_run(args):
         ik = inverse_kinematics(geometry, guess)
         worst_joint = max(worst_joint, float(max(np.abs(ik.upper_joint_angles).max() / lim.upper_joint_angle,
                                                  np.abs(ik.lower_joint_angles).max() / lim.lower_joint_angle)))
-    return {"violations": int(chk["bad"].sum()) + (0 if finite else 1),
+    # a passive joint past its limit counts as (at least) one violating sample
+    return {"violations": int(chk["bad"].sum()) + (0 if finite else 1) + (1 if worst_joint > 1.0 else 0),
             "length_margin": float(min(legs.min() - lim.leg_length_min, lim.leg_length_max - legs.max())),
             "speed_margin": lim.leg_speed - chk["leg_speed_peak"],
             "accel_margin": lim.leg_acceleration - chk["leg_accel_peak"],

@@ -150,28 +150,27 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _positive(text):
+def _number(text, kind, minimum):
+    """argparse type: a finite number of ``kind`` (float or int) >= / > ``minimum``."""
     try:
-        v = float(text)
+        v = kind(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"not {'an integer' if kind is int else 'a number'}: {text!r}") from None
+    if not math.isfinite(v) or v < minimum or (minimum == 0 and kind is float and v == 0):
+        raise argparse.ArgumentTypeError(f"must be {'>' if kind is float else '>='} {minimum}, got {text!r}")
     return v
+
+
+def _positive(text):
+    return _number(text, float, 0)
 
 
 def _positive_int(text):
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
-    return v
+    return _number(text, int, 1)
 
 
 def _nonneg_int(text):
-    return 0 if text.strip() == "0" else _positive_int(text)
+    return _number(text, int, 0)
 
 
 def _bode(args) -> int:

@@ -212,9 +212,9 @@ class PoseLimiter:
         # uniform braking stops within t_stop * qd / 2; twice that, for the
         # change of the leg levers along the way (measured: half was not enough)
         ahead = inverse_kinematics(self.geometry, q_c + t_stop[:, None] * cand).displacement
-        lim = 1.0 - 0.5 * self.margin
-        now_ok = ik.displacement <= lim
-        return ok & now_ok & (ahead <= lim), ik, v_c, ok & now_ok, np.where(ok, ik.displacement, np.inf), ahead
+        now_ok = ik.displacement <= 1.0 - 0.5 * self.margin
+        ahead_ok = ahead <= 1.0 - self.margin
+        return ok & now_ok & ahead_ok, ik, v_c, ok & now_ok, np.where(ok, ik.displacement, np.inf), ahead
 
     def step(self, target) -> tuple[np.ndarray, int, float]:
         """Next leg command (6,) toward pose ``target`` (6,), flags, pose scale."""
@@ -252,10 +252,18 @@ class PoseLimiter:
                 flags |= FLAG_STOPPING
             else:
                 k = -1
+            fine = None
             if 0 < k < len(_MU) and ok[k]:
                 # refine mu between the first feasible value and the one before it
                 mus = np.linspace(_MU[k], _MU[k - 1], 18)[1:-1][::-1]
                 fine = self.qd + mus[:, None] * (want - self.qd)
+            elif len(_MU) < k < len(cand) and flags & FLAG_STOPPING == 0:
+                # braking: refine toward the next stronger fraction, so the
+                # platform brakes with (nearly) all the deceleration the legs allow
+                b = k - len(_MU)
+                betas = np.linspace(_BRAKE[b], _BRAKE[b - 1], 18)[1:-1][::-1]
+                fine = self.qd * (1.0 - betas[:, None])
+            if fine is not None:
                 ok2, ik2, v2, _, _, _ = self._feasible(fine)
                 if ok2.any():
                     j = int(np.argmax(ok2))
