@@ -139,6 +139,16 @@ def build_parser() -> argparse.ArgumentParser:
     sf.add_argument("--mca", default="classical", choices=("classical", "adaptive_cartesian", "adaptive_joint"))
     sf.add_argument("--out", default="results", help="output directory (default: results)")
     sf.set_defaults(func=_bode)
+    so = sub.add_parser("omct", help="the longitudinal Objective Motion Cueing Tests (ICAO 9625)")
+    so.add_argument("--mca", default="classical", choices=("classical", "adaptive_cartesian", "adaptive_joint"))
+    so.add_argument("--out", default="results", help="output directory (default: results)")
+    so.add_argument("--amplitude-sf", type=_positive, default=1.0,
+                    help="specific-force amplitude of the surge tests (m/s^2, default 1)")
+    so.add_argument("--amplitude-pitch-deg", type=_positive, default=1.0,
+                    help="pitch-angle amplitude of the pitch test (deg, default 1)")
+    so.add_argument("--amplitude-rate-deg", type=_positive, default=2.0,
+                    help="pitch-rate amplitude of the pitch-rate test (deg/s, default 2)")
+    so.set_defaults(func=_omct)
     sb = sub.add_parser("bench", help="speed benchmark, or 'bench safety': the Monte-Carlo safety run")
     sb.add_argument("what", nargs="?", default="speed", choices=("speed", "safety"))
     sb.add_argument("--json", action="store_true", help="print one JSON object")
@@ -177,6 +187,22 @@ def _bode(args) -> int:
     from hexmca.frequency import write_bode
 
     for path in write_bode(Path(args.out), args.mca):
+        print(f"wrote {path}")
+    return 0
+
+
+def _omct(args) -> int:
+    from hexmca.omct import omct, write_omct
+
+    amps = {"surge_sf->surge_sf": args.amplitude_sf, "surge_sf->pitch": args.amplitude_sf,
+            "pitch->surge_sf": math.radians(args.amplitude_pitch_deg),
+            "pitch_rate->pitch_rate": math.radians(args.amplitude_rate_deg)}
+    points = omct(args.mca, amplitudes=amps, log=lambda m: print(m, file=sys.stderr, flush=True))
+    print(f"{'test':<24}{'omega rad/s':>12}{'gain':>9}{'phase deg':>11}{'linear gain':>13}{'linear phase':>14}")
+    for p in points:
+        print(f"{p.test:<24}{p.omega:>12.3f}{p.gain:>9.4f}{p.phase_deg:>11.1f}{p.linear_gain:>13.4f}"
+              f"{p.linear_phase_deg:>14.1f}")
+    for path in write_omct(points, Path(args.out), args.mca):
         print(f"wrote {path}")
     return 0
 
