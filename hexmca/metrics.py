@@ -129,3 +129,16 @@ PAPER_TABLE_III = {
     "adaptive_joint": {"sf_x_rmse": 0.3649, "av_y_rmse": 0.0296, "sf_x_corr": 0.8725,
                        "av_y_corr": 0.9013},
 }
+
+
+def pareto_front(cost_a, cost_b) -> np.ndarray:
+    """Indices of the points not dominated in both costs (lower is better),
+    sorted by ``cost_a``: e.g. sensation RMSE against workspace use."""
+    a, b = np.asarray(cost_a, float), np.asarray(cost_b, float)
+    order = np.lexsort((b, a))
+    front, best_b = [], np.inf
+    for i in order:
+        if b[i] < best_b:
+            front.append(i)
+            best_b = b[i]
+    return np.array(front, dtype=int)

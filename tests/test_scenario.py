@@ -68,3 +68,11 @@ def test_missing_columns_are_zero_and_resampling(tmp_path):
     s = read_scenario(p, dt=0.01)
     np.testing.assert_allclose(s.t, [0, 0.01, 0.02, 0.03, 0.04, 0.05], atol=1e-12)
     np.testing.assert_allclose(s.accel[:, 0], [0, 0.1, 0.2, 0.3, 0.4, 0.5], atol=1e-12)
+
+
+def test_pareto_front():
+    from hexmca.metrics import pareto_front
+
+    a = [1.0, 2.0, 3.0, 1.5, 2.5]
+    b = [5.0, 3.0, 1.0, 4.0, 3.5]
+    assert list(pareto_front(a, b)) == [0, 3, 1, 2]   # 4 is dominated by 1
