@@ -6,16 +6,19 @@ time; :data:`LONGITUDINAL` (surge x / pitch) is the paper's, and
 :data:`LATERAL` (sway y / roll) reuses the same diagram with its own names and
 tilt sign.
 
-Signal flow (longitudinal names)::
+Signal flow (longitudinal names; ``[A]`` marks what only the adaptive MCAs have)::
 
-  f_x_veh -> [scale 1/5] -> u_t --(+ k_t A1)--> u_tc -> [HP washout, 1/s^2] -> a_p, v_p, x_p
-                                                u_tc -> [LP] -> f_lp -> [tilt, rate limit] -> theta_tilt
-  omega_y_veh -> [scale 1/2] -> u_r --(+ k_r A3)--> u_rc -> [HP, 1/s] -> omega_rot, theta_rot
-  (a_p, theta_rot + theta_tilt, rates) -> [platform cues] -> pitch, omega_y_p, f_x_p
-  u_t -> [otolith] -> sf_x_vehicle      f_x_p -> [otolith] -> sf_x_platform
+  f_x_veh -> [scale 1/5] -> u_t --(+ k_hp lag(A1))[A]--> u_tc -> [HP washout, 1/s^2] -> a_x, v_x, x
+                            u_t -> [LP] -> f_lp -> [asin, rate limit] -> theta_tilt
+                    [A] delay(A1) -> [k_t LP / g] -> A2 (extra tilt)
+  omega_y_veh -> [scale 1/2] -> u_r --(+ k_r lag(A3))[A]--> u_rc -> [HP, 1/s] -> omega_rot, theta_rot
+  (a_x, theta_rot + theta_tilt [+ A2], rates) -> [platform cues] -> pitch, omega_y_p, f_x
+  u_t -> [otolith] -> sf_x_vehicle      f_x -> [otolith] -> sf_x_platform
   u_r -> [canal]   -> av_y_vehicle      omega_y_p -> [canal] -> av_y_platform
-  (x_p, pitch) -> [IK] -> l1..l6, beta_u*, beta_l*, d_joint   (the MCA's raw workspace use)
-  (x_p, pitch) -> [safety: pose guard, IK, leg limiter] -> cmd_l1..cmd_l6   (the commands)
+  (x, pitch) -> [IK] -> l1..l6, beta_u*, beta_l*, d_joint   (the MCA's raw workspace use)
+  (x, pitch) -> [safety: pose guard, pose limiter, IK] -> cmd_l1..cmd_l6   (the commands)
+  [A] (sf_x_vehicle - sf_x_platform, d) -> [fuzzy_trans] -> A1
+  [A] (av_y_vehicle - av_y_platform, d) -> [fuzzy_rot] -> A3
 
 Adaptive MCAs add: e_sf = sf_x_vehicle - sf_x_platform, e_av = av_y_vehicle -
 av_y_platform; d = d_joint (proposed) or d_cart = max(|x|/x_lim, |pitch|/
@@ -35,8 +38,8 @@ output through biproper blocks (the rotational high-pass and the canal
 model have a direct feed-through). Each fuzzy output therefore passes through
 a strictly proper block: the one-sample delay ``A1_d`` (tilt share) and the
 smoothing lags ``A1_f``, ``A3_f`` (ZOH-sampled, so D = 0): the correction
-applied at step k is computed from the errors of step k-1 or earlier. At dt = 0.01 s this delay is far below
-the loop's time constants.
+applied at step k is computed from the errors of step k-1 or earlier. At
+dt = 0.01 s this delay is far below the loop's time constants.
 
 All LTI blocks are sampled with zero-order hold, which keeps strictly proper
 blocks strictly proper (Tustin would add feed-through and new loops).
