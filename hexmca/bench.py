@@ -3,6 +3,7 @@ the Monte-Carlo safety run (issue 6). Neither is part of the test run."""
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 import sys
 import time
@@ -145,7 +146,8 @@ def bench_safety(count: int = 1000, seconds: float = 60.0, executor=None) -> dic
 
     out = {"count": count, "seconds": seconds, "mcas": {}}
     own = executor is None
-    executor = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
+    executor = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1,
+                                               mp_context=multiprocessing.get_context("spawn"))
     try:
         for name in MCA_NAMES:
             t0 = time.perf_counter()

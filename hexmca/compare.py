@@ -67,8 +67,9 @@ def format_table(metrics: dict) -> str:
                        ("sf_x_corr", "CC SSF x"), ("av_y_corr", "CC SAV pitch")):
         for name in MCA_NAMES:
             m = metrics["mcas"][name]
+            win = f"{m['window'][key]:>11.4f}" if m["window"] else f"{'n/a':>11}"
             lines.append(f"{title:<15}{LABELS[name]:<32}{m['full'][key]:>10.4f}"
-                         f"{m['window'][key]:>11.4f}{PAPER_TABLE_III[name][key]:>9.4f}")
+                         f"{win}{PAPER_TABLE_III[name][key]:>9.4f}")
     lines.append("")
     lines.append(f"{'workspace':<15}{'MCA':<32}{'stroke':>8}{'joint':>8}{'v_leg':>8}{'a_leg':>8}"
                  f"{'viol.':>7}")

@@ -8,7 +8,8 @@ vehicle pitch rate. RMSE is in m/s^2 and rad/s; the correlation is Pearson's.
 
 ``metrics.json`` (``hexmca compare``), per MCA:
 
-* ``full``, ``window`` (40-65 s): ``sf_x_rmse``, ``sf_x_corr``, ``av_y_rmse``, ``av_y_corr``;
+* ``full``, ``window`` (40-65 s): ``sf_x_rmse``, ``sf_x_corr``, ``av_y_rmse``, ``av_y_corr``
+  (``window`` is null when the scenario has fewer than 2 samples in it);
 * ``workspace``, the MCA's raw use (the research question): ``leg_stroke_peak``
   and ``joint_angle_peak`` (fractions of the limit), ``leg_speed_peak`` (m/s),
   ``leg_accel_peak`` (m/s^2), ``displacement_peak`` (largest normalised
@@ -114,7 +115,8 @@ def safety(result: MCAResult, geometry: PlatformGeometry | None = None) -> dict:
 def score(result: MCAResult, window=WINDOW, geometry=None) -> dict:
     """``{"full", "window", "workspace", "safety"}`` for one run (see module doc)."""
     mask = (result.t >= window[0]) & (result.t <= window[1])
-    out = {"full": fidelity(result), "window": fidelity(result, mask),
+    # a scenario that ends before the window has no window metrics (null in JSON)
+    out = {"full": fidelity(result), "window": fidelity(result, mask) if mask.sum() >= 2 else None,
            "workspace": workspace(result, geometry)}
     if "cmd_l1" in result:
         out["safety"] = safety(result, geometry)

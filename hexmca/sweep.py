@@ -1,13 +1,14 @@
 """Parameter sweeps: one MCA over many parameter sets, on any Executor.
 
 ``sweep`` maps :func:`score_one` over parameter sets with a
-``concurrent.futures.Executor``: a process pool by default, or, unchanged,
+``concurrent.futures.Executor``: a process pool (spawned workers) by default, or, unchanged,
 a Dask cluster's ``distributed.Client(...).get_executor()``. Each task builds
 its diagram, runs it with the compiled engine and returns the Table III
 metrics, so only small objects cross process boundaries.
 """
 from __future__ import annotations
 
+import multiprocessing
 import os
 from concurrent.futures import Executor, ProcessPoolExecutor
 
@@ -28,7 +29,10 @@ def sweep(name: str, param_sets: list[dict], scenario: Scenario, executor: Execu
     tasks = [(name, scenario, kw) for kw in param_sets]
     own = executor is None
     if own:
-        executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
+        # "spawn": forking a multi-threaded process (a Jupyter kernel, a GUI)
+        # can deadlock its workers; spawned workers import hexmca afresh
+        executor = ProcessPoolExecutor(max_workers=min(len(tasks), os.cpu_count() or 1) or 1,
+                                       mp_context=multiprocessing.get_context("spawn"))
     try:
         out = []
         for k, res in enumerate(executor.map(score_one, tasks), 1):

@@ -72,3 +72,17 @@ def test_compare_bad_scenario(tmp_path):
     r = run("compare", "--scenario", str(p), "--out", str(tmp_path / "o"))
     assert r.returncode == 2
     assert f"{p}: line 3, column 'a_x'" in r.stderr
+
+
+def test_compare_on_a_short_scenario(tmp_path):
+    """A 10 s scenario: no 40-65 s window, which the table and metrics.json say."""
+    p = tmp_path / "s.csv"
+    t = np.arange(0, 10.0001, 0.01)
+    rows = "\n".join(f"{v:.2f},{0.5 * np.sin(v):.6f},0" for v in t)
+    p.write_text("t,a_x,omega_y\n" + rows + "\n")
+    r = run("compare", "--scenario", str(p), "--out", str(tmp_path / "o"), "--no-plots")
+    assert r.returncode == 0, r.stderr
+    assert "n/a" in r.stdout
+    m = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert m["mcas"]["classical"]["window"] is None
+    assert m["mcas"]["classical"]["full"]["sf_x_rmse"] > 0

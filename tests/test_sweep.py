@@ -1,0 +1,32 @@
+"""Sweeps: the same metrics in a process pool as in-process, and with any Executor."""
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+
+from hexmca.compare import run
+from hexmca.metrics import score
+from hexmca.parameters import ClassicalParams, SecondOrderParams
+from hexmca.scenario import read_scenario
+from hexmca.sweep import sweep
+from tests.test_scenario import DATA
+
+
+@pytest.fixture(scope="module")
+def short():
+    s = read_scenario(DATA, dt=0.01)
+    return type(s)(s.t[:501], s.accel[:501], s.omega[:501], "first 5 s")
+
+
+def test_sweep_on_the_default_process_pool_matches_direct_runs(short):
+    sets = [{"params": ClassicalParams(translational_hp=SecondOrderParams(w, 1.0))} for w in (3.0, 6.0)]
+    got = sweep("classical", sets, short)
+    for kw, res in zip(sets, got, strict=True):
+        assert res["full"] == score(run("classical", short, **kw))["full"]
+    assert got[0]["full"]["sf_x_rmse"] != got[1]["full"]["sf_x_rmse"]
+
+
+def test_sweep_takes_any_executor(short):
+    sets = [{"params": ClassicalParams()}]
+    with ThreadPoolExecutor(1) as ex:
+        got = sweep("classical", sets, short, executor=ex)
+    assert got[0]["full"] == score(run("classical", short))["full"]
