@@ -2,31 +2,34 @@
 
 Two parts, in this order, after the MCA and before the actuators:
 
-1. :func:`guard_pose` scales the MCA's pose toward neutral, by bisection on
-   the scale s in [0, 1], until every passive joint angle and every leg
+1. :func:`guard_pose` scales the MCA's pose toward neutral (a grid search on
+   the scale s in [0, 1]) until every passive joint angle and every leg
    length is within ``margin`` of its limit (the largest normalised
    displacement is at most ``1 - margin``).
-2. :class:`LegLimiter` limits each leg's length, speed and acceleration,
-   with the stopping-distance condition at every sample (the design of
-   ros2_control's joint_limits saturation). At 1.5 m/s and 2 m/s^2 a leg
-   needs 0.56 m to stop, more than half its stroke, so limiting position and
-   speed alone would drive into the end stops.
+2. :class:`PoseLimiter` picks the next pose so that every leg's length,
+   speed and acceleration, the stopping distance to each end stop, and the
+   passive joints are within limits; the command is that pose's inverse
+   kinematics. At 1.5 m/s and 2 m/s^2 a leg needs 0.56 m to stop, more than
+   half its stroke, so limiting position and speed alone would drive into
+   the end stops.
 
-The limiter's state is each leg's last command ``p`` and its speed ``v``
-(the backward difference of the commands). Each sample the new speed is the
-speed toward the target, limited to::
+The per-leg bounds (:func:`leg_speed_bounds`, the design of ros2_control's
+joint_limits saturation): from a leg's last command ``p`` and speed ``v`` (the
+backward difference of the commands) the next speed must lie in::
 
     [max(v - a dt, -v_max, -S(p - l_min)),  min(v + a dt, v_max, S(l_max - p))]
 
 where S(d) is the largest speed from which braking at ``a`` per step stops
 within d (:func:`hexmca.blocks.tilt.discrete_stopping_speed`). Because the
 braking sequence itself satisfies the bound one step later, the interval is
-never empty, so every command is within length, speed and acceleration
-limits when checked by finite differences of the commands themselves.
+never empty. :class:`LegLimiter` applies it to each leg on its own; it is
+exact per leg but, once several legs saturate, its six lengths belong to no
+rigid pose, which is why the stage works in pose space and keeps
+:func:`limit_step` only as its last-resort fallback.
 
-A non-finite target never becomes a command: the leg brakes to a stop at
-``a`` and the sample is flagged. ``np.clip`` is not used on targets (it
-passes NaN); every target is checked with ``np.isfinite`` first.
+A non-finite target never becomes a command: the platform brakes and the
+sample is flagged. ``np.clip`` is not used on targets (it passes NaN); every
+target is checked with ``np.isfinite`` first.
 """
 from __future__ import annotations
 
@@ -53,6 +56,24 @@ FLAG_NAMES = {FLAG_POSE_SCALED: "pose_scaled", FLAG_SPEED: "speed", FLAG_ACCEL: 
               FLAG_STOPPING: "stopping_distance", FLAG_NONFINITE: "non_finite"}
 
 
+def _guard(geometry: PlatformGeometry, pose, margin: float):
+    """:func:`guard_pose`, returning the scaled pose's full IK result (1 x ...)."""
+    pose = np.asarray(pose, float)
+    if not np.all(np.isfinite(pose)):
+        return np.zeros(6), 0.0, inverse_kinematics(geometry, np.zeros(6))
+    limit = 1.0 - margin
+    ik = inverse_kinematics(geometry, pose)
+    if ik.displacement[0] <= limit:
+        return pose, 1.0, ik
+    lo, hi = 0.0, 1.0
+    for _ in range(2):
+        s = np.linspace(lo, hi, 33)
+        ok = inverse_kinematics(geometry, s[:, None] * pose).displacement <= limit
+        k = int(np.argmin(ok)) - 1 if not ok.all() else len(s) - 1   # last ok before the first failure
+        lo, hi = s[max(k, 0)], s[min(k + 1, len(s) - 1)]
+    return pose * lo, float(lo), inverse_kinematics(geometry, pose * lo)
+
+
 def guard_pose(geometry: PlatformGeometry, pose, margin: float = 0.02):
     """``(pose * s, s, lengths)`` with (to 1/1024) the largest s in [0, 1]
     whose normalised displacement is <= 1 - margin, and that pose's legs.
@@ -61,20 +82,8 @@ def guard_pose(geometry: PlatformGeometry, pose, margin: float = 0.02):
     A non-finite pose gives (neutral, 0.0). The displacement along the ray
     s * pose is taken as monotone (true near neutral, where the platform lives).
     """
-    pose = np.asarray(pose, float)
-    if not np.all(np.isfinite(pose)):
-        return np.zeros(6), 0.0, geometry.neutral_leg_lengths.copy()
-    limit = 1.0 - margin
-    ik = inverse_kinematics(geometry, pose)
-    if ik.displacement[0] <= limit:
-        return pose, 1.0, ik.lengths[0]
-    lo, hi = 0.0, 1.0
-    for _ in range(2):
-        s = np.linspace(lo, hi, 33)
-        ok = inverse_kinematics(geometry, s[:, None] * pose).displacement <= limit
-        k = int(np.argmin(ok)) - 1 if not ok.all() else len(s) - 1   # last ok before the first failure
-        lo, hi = s[max(k, 0)], s[min(k + 1, len(s) - 1)]
-    return pose * lo, float(lo), inverse_kinematics(geometry, pose * lo).lengths[0]
+    guarded, s, ik = _guard(geometry, pose, margin)
+    return guarded, s, ik.lengths[0]
 
 
 @dataclass
@@ -114,6 +123,18 @@ class LegLimiter:
         return p_next.copy(), flags
 
 
+def leg_speed_bounds(p, v, dt, l_min, l_max, v_max, a_max):
+    """The interval [lo, hi] of next leg speeds allowed by the speed and
+    acceleration limits and the stopping distance to each end stop, and its
+    parts ``(lo_a, hi_a, s_up, s_dn)`` (acceleration bounds, stopping speeds)."""
+    s_up = discrete_stopping_speed(np.maximum(l_max - p, 0.0), a_max, dt)
+    s_dn = discrete_stopping_speed(np.maximum(p - l_min, 0.0), a_max, dt)
+    lo_a, hi_a = v - a_max * dt, v + a_max * dt
+    lo = np.maximum(np.maximum(lo_a, -v_max), -s_dn)
+    hi = np.minimum(np.minimum(hi_a, v_max), s_up)
+    return lo, hi, (lo_a, hi_a, s_up, s_dn)
+
+
 def limit_step(p, v, target, dt, l_min, l_max, v_max, a_max):
     """One limiter step for all legs: returns (p_next, v_next, flags)."""
     flags = 0
@@ -121,11 +142,7 @@ def limit_step(p, v, target, dt, l_min, l_max, v_max, a_max):
     if not finite.all():
         flags |= FLAG_NONFINITE
     want = np.where(finite, (np.where(finite, target, 0.0) - p) / dt, 0.0)
-    s_up = discrete_stopping_speed(np.maximum(l_max - p, 0.0), a_max, dt)
-    s_dn = discrete_stopping_speed(np.maximum(p - l_min, 0.0), a_max, dt)
-    lo_a, hi_a = v - a_max * dt, v + a_max * dt
-    lo = np.maximum(np.maximum(lo_a, -v_max), -s_dn)
-    hi = np.minimum(np.minimum(hi_a, v_max), s_up)
+    lo, hi, (lo_a, hi_a, s_up, s_dn) = leg_speed_bounds(p, v, dt, l_min, l_max, v_max, a_max)
     # infeasible only through round-off: keep the braking side of the interval
     hi = np.maximum(hi, np.minimum(lo, np.maximum(lo_a, -v_max)))
     lo = np.minimum(lo, hi)
@@ -196,17 +213,19 @@ class PoseLimiter:
         x = np.asarray(x, float)
         self.q, self.qd, self.p, self.v = x[:6].copy(), x[6:12].copy(), x[12:18] + self.p0, x[18:24].copy()
 
-    def _feasible(self, cand):
-        """Which candidate pose velocities (M, 6) satisfy every bound."""
-        l_min, l_max, v_max, a_max = self.bounds
+    def _feasible(self, cand, q_c=None, ik=None):
+        """Which candidate pose velocities (M, 6) satisfy every bound.
+
+        ``q_c`` and ``ik`` (the candidate poses and their IK) may be passed
+        when already known; by default ``q_c = q + dt * cand``."""
+        l_min, l_max, _, a_max = self.bounds
         dt = self.dt
-        q_c = self.q + dt * cand
-        ik = inverse_kinematics(self.geometry, q_c)
+        if q_c is None:
+            q_c = self.q + dt * cand
+            ik = inverse_kinematics(self.geometry, q_c)
         v_c = (ik.lengths - self.p) / dt
-        s_up = discrete_stopping_speed(np.maximum(l_max - self.p, 0.0), a_max, dt)
-        s_dn = discrete_stopping_speed(np.maximum(self.p - l_min, 0.0), a_max, dt)
-        ok = ((ik.lengths >= l_min) & (ik.lengths <= l_max) & (np.abs(v_c) <= v_max)
-              & (np.abs(v_c - self.v) <= a_max * dt) & (v_c <= s_up) & (v_c >= -s_dn)).all(axis=1)
+        lo, hi, _ = leg_speed_bounds(self.p, self.v, dt, *self.bounds)
+        ok = ((ik.lengths >= l_min) & (ik.lengths <= l_max) & (v_c >= lo) & (v_c <= hi)).all(axis=1)
         # passive joints now, and where braking the legs at a_max would end
         t_stop = np.abs(v_c).max(axis=1) / a_max
         # uniform braking stops within t_stop * qd / 2; twice that, for the
@@ -224,17 +243,19 @@ class PoseLimiter:
         target = np.asarray(target, float)
         if not np.all(np.isfinite(target)):
             flags |= FLAG_NONFINITE
-        guarded, scale, _ = guard_pose(geometry, target, self.margin)
+        guarded, scale, guarded_ik = _guard(geometry, target, self.margin)
         if scale < 1.0:
             flags |= FLAG_POSE_SCALED
         want = (guarded - self.q) / dt
-        # fast path: the target itself (mu = 1) is feasible on almost every sample
-        ok, ik, v_c, now_ok, disp_now, ahead = self._feasible(want[None, :])
-        cand = want[None, :]
+        # fast path: the (guarded) target itself, mu = 1, is feasible on almost
+        # every sample; its IK is the guard's
+        cand, q_c = want[None, :], guarded[None, :]
+        ok, ik, v_c, now_ok, disp_now, ahead = self._feasible(cand, q_c, guarded_ik)
         if not ok[0]:
             # candidates: mu on a geometric grid (1, 1/2, ..., 2^-24, 0), then braking
             cand = np.concatenate([self.qd + _MU[:, None] * (want - self.qd),
                                    self.qd * (1.0 - _BRAKE[:, None])])
+            q_c = None
             ok, ik, v_c, now_ok, disp_now, ahead = self._feasible(cand)
         if ok[0]:
             k = 0
@@ -267,8 +288,9 @@ class PoseLimiter:
                 ok2, ik2, v2, _, _, _ = self._feasible(fine)
                 if ok2.any():
                     j = int(np.argmax(ok2))
-                    cand, ik, v_c, k = fine, ik2, v2, j
-        q_c = self.q + dt * cand
+                    cand, ik, v_c, k, q_c = fine, ik2, v2, j, None
+        if q_c is None:
+            q_c = self.q + dt * cand
         if k >= 0:
             self.q, self.qd = q_c[k], cand[k]
             self.v = v_c[k]
