@@ -10,11 +10,11 @@ import time
 
 import numpy as np
 
-from hexmca.engine import CompiledDiagram
 from hexmca.mca.diagrams import MCA_NAMES, build
-from hexmca.mca.simulate import scenario_inputs, simulate
+from hexmca.mca.simulate import simulate
 from hexmca.metrics import leg_limit_check
-from hexmca.platform import default_geometry, forward_kinematics, inverse_kinematics
+from hexmca.platform import default_geometry, inverse_kinematics
+from hexmca.safety.limiter import poses_of_legs
 
 
 def _log(msg):
@@ -42,11 +42,10 @@ def bench_speed(seconds_diagram: float = 140.0, sweep_count: int = 1000, sweep_s
         ref = simulate(diagram, short)
         t_diag = time.perf_counter() - t0
         _log(f"{name}: compiled engine ...")
-        u = scenario_inputs(short)
         t0 = time.perf_counter()
-        fast = CompiledDiagram(diagram).simulate(u)
+        fast = simulate(diagram, short, engine="compiled")
         t_fast = time.perf_counter() - t0
-        diff = max(float(np.max(np.abs(fast[i] - ref[lab]))) for i, lab in enumerate(diagram.output_labels))
+        diff = max(float(np.max(np.abs(fast[lab] - ref[lab]))) for lab in diagram.output_labels)
         out["diagram_s"][name] = t_diag
         out["compiled_s"][name] = t_fast
         out["fast_s"][name] = t_fast
@@ -125,13 +124,9 @@ def _one_safety_run(args):
     chk = leg_limit_check(legs, 0.01, geometry)
     finite = bool(np.all(np.isfinite(legs)))
     # passive joints of the commanded legs, by forward kinematics every 10th sample
-    worst_joint = 0.0
-    guess = np.zeros(6)
-    for k in range(0, legs.shape[1], 10):
-        guess = forward_kinematics(geometry, legs[:, k], guess=guess)
-        ik = inverse_kinematics(geometry, guess)
-        worst_joint = max(worst_joint, float(max(np.abs(ik.upper_joint_angles).max() / lim.upper_joint_angle,
-                                                 np.abs(ik.lower_joint_angles).max() / lim.lower_joint_angle)))
+    ik = inverse_kinematics(geometry, poses_of_legs(geometry, legs.T, every=10))
+    worst_joint = float(max(np.abs(ik.upper_joint_angles).max() / lim.upper_joint_angle,
+                            np.abs(ik.lower_joint_angles).max() / lim.lower_joint_angle))
     # a passive joint past its limit counts as (at least) one violating sample
     return {"violations": int(chk["bad"].sum()) + (0 if finite else 1) + (1 if worst_joint > 1.0 else 0),
             "length_margin": float(min(legs.min() - lim.leg_length_min, lim.leg_length_max - legs.max())),

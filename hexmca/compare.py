@@ -8,30 +8,19 @@ from pathlib import Path
 
 import numpy as np
 
-from hexmca.engine import CompiledDiagram
-from hexmca.mca.diagrams import DEFAULT_DT, MCA_NAMES, build
-from hexmca.mca.simulate import MCAResult, scenario_inputs, simulate
+from hexmca.mca.diagrams import DEFAULT_DT, MCA_NAMES
+from hexmca.mca.simulate import MCAResult, run_mca
 from hexmca.metrics import PAPER_TABLE_III, WINDOW, score
 from hexmca.scenario.io import Scenario
 
-ENGINES = ("compiled", "iosys")
 LABELS = {"classical": "classical", "adaptive_cartesian": "previous adaptive (Cartesian)",
           "adaptive_joint": "proposed adaptive (joint)"}
 
 
 def run(name: str, scenario: Scenario, engine: str = "compiled", dt: float = DEFAULT_DT,
         **kwargs) -> MCAResult:
-    """One MCA on one scenario, by the compiled engine or ``input_output_response``."""
-    diagram = build(name, dt=dt, **kwargs)
-    if engine == "iosys":
-        return simulate(diagram, scenario)
-    if engine != "compiled":
-        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
-    u = scenario_inputs(scenario)
-    y = CompiledDiagram(diagram).simulate(u)
-    signals = {"f_x_veh": u[0], "omega_y_veh": u[1]}
-    signals.update({label: y[i] for i, label in enumerate(diagram.output_labels)})
-    return MCAResult(name, scenario.t, signals)
+    """One MCA on one scenario, by the compiled engine (default) or ``input_output_response``."""
+    return run_mca(name, scenario, dt=dt, engine=engine, **kwargs)
 
 
 def write_csv(path: Path, result: MCAResult, scenario: Scenario) -> None:

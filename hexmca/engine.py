@@ -68,6 +68,13 @@ class CompiledDiagram:
             return bool(np.any(block.D != 0))
         return True
 
+    def state_slice(self, block_name: str) -> slice:
+        """Where block ``block_name``'s states sit in the diagram's state vector."""
+        for b, sl in zip(self.blocks, self._st_sl, strict=True):
+            if b.name == block_name:
+                return sl
+        raise KeyError(f"no block {block_name!r} in {self.diagram.name}")
+
     def initial_state(self) -> np.ndarray:
         """The diagram's zero state (every hexmca block is at rest at 0)."""
         return np.zeros(self.nstates)

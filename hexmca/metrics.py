@@ -96,18 +96,15 @@ def workspace(result: MCAResult, geometry: PlatformGeometry | None = None) -> di
 def safety(result: MCAResult, geometry: PlatformGeometry | None = None) -> dict:
     """What the platform receives: the limited commands ``cmd_l*`` checked by
     finite differences, and the limiter's interventions by kind."""
-    from hexmca.safety.limiter import FLAG_NAMES
+    from hexmca.safety.limiter import intervention_counts
 
     geometry = geometry or default_geometry()
     dt = float(result.t[1] - result.t[0])
     cmd = np.array([result[f"cmd_l{i}"] for i in range(1, 7)])
     chk = leg_limit_check(cmd, dt, geometry)
     bad = chk.pop("bad")
-    flags = result["safety_flags"].astype(int)
-    interventions = {name: int(np.count_nonzero(flags & bit)) for bit, name in FLAG_NAMES.items()}
-    interventions["samples"] = int(np.count_nonzero(flags))
     return {"command": {**chk, "violations": int(bad.sum())},
-            "interventions": interventions,
+            "interventions": intervention_counts(result["safety_flags"]),
             "min_pose_scale": float(result["pose_scale"].min()),
             "max_command_deviation": float(np.abs(cmd - np.array([result[f"l{i}"] for i in range(1, 7)])).max())}
 

@@ -23,8 +23,9 @@ The safe value for a bad sample: the MCA is fed the last good input
 (specific force and pitch rate) faded linearly to zero over ``outage``
 (default 100 ms). If no good sample arrives for ``outage``, the platform
 **parks**: the MCA is bypassed and the pose limiter of the safety stage
-drives the platform to its neutral pose within every limit (from the hard
-braking of tests/test_streaming.py this takes under 2 s), and it stays parked until :meth:`reset`.
+drives the platform to its neutral pose within every limit (after the hard
+braking of tests/test_streaming.py it reaches neutral 3.1 s after the first
+bad sample; the test requires under 5 s), and it stays parked until :meth:`reset`.
 Whatever happens, ``cmd.legs`` is finite and within Table I's limits (the
 diagram's safety stage and the limiter guarantee it).
 """
@@ -72,11 +73,7 @@ class StreamingMCA:
         self.labels = self.engine.output_labels
         self._cmd_idx = [self.labels.index(c) for c in CMD_SIGNALS]
         self._flag_idx = self.labels.index("safety_flags")
-        st = 0
-        for b in self.engine.blocks:
-            if b.name == "safety":
-                self._safety_states = slice(st, st + b.nstates)
-            st += b.nstates
+        self._safety_states = self.engine.state_slice("safety")
         self.max_accel, self.max_angular_accel = max_accel, max_angular_accel
         self.max_gap, self.outage = max_gap, outage
         self.reset()

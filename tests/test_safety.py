@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hexmca.metrics import leg_limit_check
-from hexmca.platform import default_geometry, forward_kinematics, inverse_kinematics
-from hexmca.safety import LegLimiter, guard_pose, limit_poses
+from hexmca.platform import default_geometry, inverse_kinematics
+from hexmca.safety import LegLimiter, guard_pose, limit_poses, poses_of_legs
 from hexmca.safety.limiter import FLAG_FALLBACK, FLAG_NONFINITE, FLAG_STOPPING
 
 GEOM = default_geometry()
@@ -87,12 +87,8 @@ def test_guard_scales_toward_neutral():
 
 
 def _check_passive_joints(cmd):
-    guess = np.zeros(6)
-    worst = 0.0
-    for k in range(0, len(cmd), 5):
-        guess = forward_kinematics(GEOM, cmd[k], guess=guess)
-        worst = max(worst, inverse_kinematics(GEOM, guess).displacement[0])
-    return worst
+    """Largest normalised displacement of the poses the commands produce (FK every 5th sample)."""
+    return float(inverse_kinematics(GEOM, poses_of_legs(GEOM, cmd, every=5)).displacement.max())
 
 
 @settings(max_examples=15, deadline=None)

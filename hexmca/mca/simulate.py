@@ -58,26 +58,41 @@ def scenario_inputs(scenario: Scenario, channel: Channel = LONGITUDINAL) -> np.n
     raise NotImplementedError("only the longitudinal channel has a scenario mapping yet")
 
 
-def simulate(diagram: ct.InterconnectedSystem, scenario: Scenario,
-             channel: Channel = LONGITUDINAL) -> MCAResult:
-    """Simulate a diagram with ``control.input_output_response`` (the reference path).
+ENGINES = ("compiled", "iosys")
 
-    The scenario must be sampled at the diagram's ``dt`` (read it with
-    ``read_scenario(path, dt=...)``). The explicit time vector matters: a
-    discrete-time ``input_output_response`` without one returns two samples.
+
+def simulate(diagram: ct.InterconnectedSystem, scenario: Scenario,
+             channel: Channel = LONGITUDINAL, engine: str = "iosys") -> MCAResult:
+    """Simulate a diagram on a scenario.
+
+    ``engine="iosys"`` (the reference path) runs ``control.input_output_response``;
+    ``engine="compiled"`` runs :class:`hexmca.engine.CompiledDiagram`, the same
+    difference equations one pass per step. The scenario must be sampled at
+    the diagram's ``dt`` (read it with ``read_scenario(path, dt=...)``). The
+    explicit time vector matters: a discrete-time ``input_output_response``
+    without one returns two samples.
     """
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
     dt = diagram.dt
     if not np.isclose(scenario.dt, dt, rtol=1e-9):
         raise ValueError(f"scenario step {scenario.dt} s differs from the diagram's dt {dt} s; "
                          "resample it with read_scenario(path, dt=...)")
-    t = np.arange(len(scenario.t)) * dt
     u = scenario_inputs(scenario, channel)
-    resp = ct.input_output_response(diagram, t, u)
+    if engine == "iosys":
+        resp = ct.input_output_response(diagram, np.arange(len(scenario.t)) * dt, u)
+        y = resp.outputs
+    else:
+        from hexmca.engine import CompiledDiagram
+
+        resp = None
+        y = CompiledDiagram(diagram).simulate(u)
     signals = {channel.f_in: u[0], channel.w_in: u[1]}
-    signals.update({name: resp.outputs[i] for i, name in enumerate(diagram.output_labels)})
+    signals.update({name: y[i] for i, name in enumerate(diagram.output_labels)})
     return MCAResult(diagram.name, scenario.t, signals, resp)
 
 
-def run_mca(name: str, scenario: Scenario, dt: float = DEFAULT_DT, **kwargs) -> MCAResult:
+def run_mca(name: str, scenario: Scenario, dt: float = DEFAULT_DT, engine: str = "iosys",
+            **kwargs) -> MCAResult:
     """Build MCA ``name`` and simulate it on ``scenario``."""
-    return simulate(build(name, dt=dt, **kwargs), scenario)
+    return simulate(build(name, dt=dt, **kwargs), scenario, engine=engine)

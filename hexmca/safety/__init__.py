@@ -7,6 +7,8 @@ from hexmca.safety.limiter import (
     guard_pose,
     limit_poses,
     limit_step,
+    poses_of_legs,
 )
 
-__all__ = ["FLAG_NAMES", "LegLimiter", "PoseLimiter", "SafetyReport", "guard_pose", "limit_poses", "limit_step"]
+__all__ = ["FLAG_NAMES", "LegLimiter", "PoseLimiter", "SafetyReport", "guard_pose", "limit_poses", "limit_step",
+           "poses_of_legs"]

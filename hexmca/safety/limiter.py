@@ -307,6 +307,19 @@ class PoseLimiter:
         return self.p.copy(), flags, scale
 
 
+def poses_of_legs(geometry: PlatformGeometry, legs, every: int = 1) -> np.ndarray:
+    """The poses (M, 6) that commanded legs (N, 6) produce, every ``every``-th
+    sample, by forward kinematics warm-started from the previous pose: how a
+    check sees what the platform would do, independently of the limiter."""
+    legs = np.asarray(legs, float)
+    guess = np.zeros(6)
+    poses = []
+    for k in range(0, len(legs), every):
+        guess = forward_kinematics(geometry, legs[k], guess=guess)
+        poses.append(guess)
+    return np.array(poses)
+
+
 @dataclass
 class SafetyReport:
     """Per-sample flags and counts of every kind of intervention."""
@@ -315,10 +328,18 @@ class SafetyReport:
     pose_scale: np.ndarray     # (N,) scale applied by guard_pose (1 = untouched)
 
     def counts(self) -> dict:
-        out = {name: int(np.count_nonzero(self.flags & bit)) for bit, name in FLAG_NAMES.items()}
-        out["samples_with_intervention"] = int(np.count_nonzero(self.flags))
+        out = intervention_counts(self.flags)
         out["min_pose_scale"] = float(self.pose_scale.min()) if self.pose_scale.size else 1.0
         return out
+
+
+def intervention_counts(flags) -> dict:
+    """Samples per kind of intervention (:data:`FLAG_NAMES`), and ``samples``
+    with any, from a per-sample bit mask."""
+    flags = np.asarray(flags).astype(int)
+    out = {name: int(np.count_nonzero(flags & bit)) for bit, name in FLAG_NAMES.items()}
+    out["samples"] = int(np.count_nonzero(flags))
+    return out
 
 
 def limit_poses(geometry: PlatformGeometry, poses, dt: float, margin: float = 0.02):
