@@ -12,9 +12,8 @@ from hexmca.metrics import safety, workspace
 from hexmca.parameters import CanalParams, ClassicalParams, OtolithParams
 from hexmca.platform import inverse_kinematics
 from hexmca.scenario.io import Scenario
+from hexmca.signals import LONGITUDINAL, SIX_AXES
 
-# the MPC cues surge and pitch: simulate warns about a drive's other content, as it should
-pytestmark = pytest.mark.filterwarnings("ignore:mpc.* does not cue:UserWarning")
 DT = 0.01
 
 
@@ -40,6 +39,53 @@ def test_model_is_the_vestibular_models_of_the_linearised_cues():
         assert np.isclose(h[0, 1], oto(s) * (-G) / s**2, rtol=1e-9)
         assert np.isclose(h[1, 1], can(s) / s, rtol=1e-9)
         assert abs(h[1, 0]) < 1e-12
+
+
+def test_six_axis_model_signs_and_channels():
+    """All six axes (cues_of): sway's specific force f_y = a_y + G roll (ISO 8855),
+    heave's f_z = a_z with no tilt, yaw's rate through the canal; tilt states for
+    roll and pitch only, and the block's signals are the other MCAs' names."""
+    from hexmca.mca.mpc import block_signals, cues_of
+
+    cues = cues_of(SIX_AXES)
+    assert cues.tilt == ("roll", "pitch") and ("z", None, 0.0) in cues.otolith
+    model = linear_model(cues, OtolithParams(), CanalParams())
+    sys = ct.ss(model.a, model.b, model.c, 0)
+    oto, can = otolith_tf(OtolithParams()), canal_tf(CanalParams())
+    d = {a: i for i, a in enumerate(cues.dofs)}
+    for w in (0.2, 2.0):
+        s = 1j * w
+        h = sys(s)
+        assert np.isclose(h[1, d["y"]], oto(s), rtol=1e-9)
+        assert np.isclose(h[1, d["roll"]], oto(s) * G / s**2, rtol=1e-9)
+        assert np.isclose(h[0, d["pitch"]], oto(s) * (-G) / s**2, rtol=1e-9)
+        assert np.isclose(h[2, d["z"]], oto(s), rtol=1e-9)
+        assert abs(h[2, d["pitch"]]) < 1e-12 and abs(h[2, d["roll"]]) < 1e-12
+        assert np.isclose(h[5, d["yaw"]], can(s) / s, rtol=1e-9)
+    assert model.tilt.size == 2
+    inputs, outputs = block_signals(cues)
+    assert inputs == ["u_x", "u_y", "u_z", "u_roll", "u_pitch", "u_yaw"]
+    assert {"a_y", "y", "a_z", "theta_rot_yaw", "omega_rot_yaw", "tilt_roll", "tilt_rate_roll"} <= set(outputs)
+    assert "tilt_yaw" not in outputs
+
+
+def test_perception_rows_have_their_own_slack():
+    """The perception rows (tilt rate and acceleration, sensed roll and pitch
+    rate, none for yaw) use a slack of their own, so a cue the platform cannot
+    give never loosens a joint-space row; the joint-space rows share the other."""
+    from hexmca.mca.mpc import cues_of
+
+    ctrl = MPCController(MPCParams(time_limit=None), cues=cues_of(SIX_AXES))
+    nl, m = ctrl._legs.size, ctrl.m
+    assert ctrl._px == 5 * nl + 3 * 2           # joint-space rows, tilt rate and acceleration, sensed rate
+    rng = np.random.default_rng(5)
+    lin = np.column_stack([rng.normal(size=(ctrl.n + 1, 6)) * 0.02, np.zeros((ctrl.n + 1, 6))])
+    a, _, _, _ = ctrl.constraints(np.zeros(ctrl.nx), lin, np.zeros((ctrl.n, 6)))
+    x_rows = a[ctrl.ns:ctrl.ns + 2 * m * ctrl._px].reshape(m, ctrl._px, 2, ctrl.nz)
+    for j in range(m):
+        joint, perception = x_rows[j, :5 * nl], x_rows[j, 5 * nl:]
+        assert np.all(joint[..., ctrl.nU + j] != 0) and not np.any(joint[..., ctrl.nU + m + j])
+        assert np.all(perception[..., ctrl.nU + m + j] != 0) and not np.any(perception[..., ctrl.nU + j])
 
 
 def test_prediction_matches_a_forward_simulation():
@@ -95,8 +141,7 @@ def test_raw_output_within_the_joint_space_limits():
     ws = workspace(res)
     assert ws["violations"] == 0
     assert max(ws["leg_stroke_peak"], ws["joint_angle_peak"], ws["leg_accel_peak"] / 2.0) > 0.5
-    ik = inverse_kinematics(res.geometry, np.column_stack([res["x"], 0 * res["x"], 0 * res["x"],
-                                                           0 * res["x"], res["pitch"], 0 * res["x"]]))
+    ik = inverse_kinematics(res.geometry, np.column_stack([res[a] for a in SIX_AXES]))
     np.testing.assert_allclose(ik.lengths.T, [res[f"l{i}"] for i in range(1, 7)], atol=1e-12)
 
 
@@ -126,7 +171,7 @@ def test_solver_failure_falls_back_to_the_previous_plan():
     """With one OSQP iteration allowed nothing is solved after the first
     plan: the block applies the previous plan's input for the current time
     (held over its block), then, once the plan is used up, brakes."""
-    diagram = mpc(mpc_params=MPCParams(time_limit=None))
+    diagram = mpc(mpc_params=MPCParams(time_limit=None), channels=LONGITUDINAL)
     block = next(b for b in diagram.syslist if b.name == "mpc")
     impl = block.impl
     x = np.zeros(impl.nstates)
@@ -153,9 +198,10 @@ def test_solver_failure_falls_back_to_the_previous_plan():
 def test_non_finite_input_is_not_a_solve():
     diagram = build("mpc", mpc_params=MPCParams(time_limit=None))
     impl = next(b for b in diagram.syslist if b.name == "mpc").impl
-    x = impl.update(0.0, np.zeros(impl.nstates), np.array([0.5, 0.0]))
+    u = np.array([0.5, 0.2, 0.0, 0.0, 0.0, 0.05])
+    x = impl.update(0.0, np.zeros(impl.nstates), u)
     calls = len(impl.c.stats)
-    x2 = impl.update(DT, x, np.array([np.nan, 0.0]))
+    x2 = impl.update(DT, x, np.where(np.arange(6) == 1, np.nan, u))
     assert len(impl.c.stats) == calls and x2[impl.sl["flag"]][0] == 1.0
     assert np.all(np.isfinite(x2))
 
@@ -289,7 +335,7 @@ def test_kept_matrix_rows_stay_exact_at_their_linearisation_poses():
     assert not np.allclose(ctrl.values(a2), ctrl.values(a1), rtol=0, atol=1e-9)   # the gradients did change
     # the leg-length, stopping, speed and passive-joint rows of every block
     m, nl = ctrl.m, ctrl._legs.size
-    rows = (m + 2 * np.arange(m)[:, None] * ctrl._px + np.arange(2 * 5 * nl)[None]).ravel()
+    rows = (ctrl.ns + 2 * np.arange(m)[:, None] * ctrl._px + np.arange(2 * 5 * nl)[None]).ravel()
     np.testing.assert_allclose(lo1[rows], lo2[rows], rtol=0, atol=1e-12)
     np.testing.assert_allclose(hi1[rows], hi2[rows], rtol=0, atol=1e-12)
     assert ctrl.constraints(x1, lin1 + [0.05, 0.05, 0, 0], refs, keep_tol=0.05)[3]
@@ -311,24 +357,32 @@ def test_causal_forecast_decays_and_held_is_an_option():
 @pytest.mark.parametrize("name", ["reference_drive", "six_axis_drive"])
 def test_causal_mpc_beats_the_proposed_mca_on_the_shipped_drives(name):
     """The goal of the MPC on both shipped drives (docs/mpc.md, hexmca bench
-    mpc-targets): sensed specific-force RMSE along x at least 20 % below the
-    proposed MCA's (six axes), correlation at least as high, no sample of the
-    raw output or of the commands beyond a limit, at most 1 % of the time with
-    the sensed pitch-rate error above the canal threshold. No time limit, so the
-    run does not depend on the machine's load."""
+    mpc-targets), both MCAs on all six axes: sensed specific-force RMSE along
+    x and y at least 20 % below the proposed MCA's, correlation at least as
+    high, no sample of the raw output or of the commands beyond a limit, at
+    most 1 % of the time with the sensed roll- or pitch-rate error above the
+    canal threshold, and yaw's no more often than the proposed MCA's (a long
+    turn's yaw rate is beyond the platform's yaw range for both). No time
+    limit, so the run does not depend on the machine's load."""
     from hexmca.metrics import correlation, rmse
     from hexmca.scenario.shipped import load_shipped
 
     sc = load_shipped(name)
-    fuzzy = simulate(build("adaptive_joint"), sc)
-    res = simulate(mpc(mpc_params=MPCParams(time_limit=None)), sc)
-    sf = {k: rmse(r["sf_x_vehicle"], r["sf_x_platform"]) for k, r in (("mpc", res), ("fuzzy", fuzzy))}
-    cc = {k: correlation(r["sf_x_vehicle"], r["sf_x_platform"]) for k, r in (("mpc", res), ("fuzzy", fuzzy))}
-    assert sf["mpc"] <= 0.8 * sf["fuzzy"], sf
-    assert cc["mpc"] >= cc["fuzzy"], cc
+    runs = {"fuzzy": simulate(build("adaptive_joint"), sc),
+            "mpc": simulate(mpc(mpc_params=MPCParams(time_limit=None)), sc)}
+    for c in "xy":
+        sf = {k: rmse(r[f"sf_{c}_vehicle"], r[f"sf_{c}_platform"]) for k, r in runs.items()}
+        cc = {k: correlation(r[f"sf_{c}_vehicle"], r[f"sf_{c}_platform"]) for k, r in runs.items()}
+        assert sf["mpc"] <= 0.8 * sf["fuzzy"], (c, sf)
+        assert cc["mpc"] >= cc["fuzzy"], (c, cc)
+    res = runs["mpc"]
     assert workspace(res)["violations"] == 0 and safety(res)["command"]["violations"] == 0
-    above = np.mean(np.abs(res["av_y_vehicle"] - res["av_y_platform"]) > res.vestibular["pitch"].threshold)
-    assert above <= 0.01
+
+    def above(r, axis, c):
+        return np.mean(np.abs(r[f"av_{c}_vehicle"] - r[f"av_{c}_platform"]) > r.vestibular[axis].threshold)
+
+    assert above(res, "roll", "x") <= 0.01 and above(res, "pitch", "y") <= 0.01
+    assert above(res, "yaw", "z") <= above(runs["fuzzy"], "yaw", "z")
 
 
 def test_one_parameter_file_serves_every_mca(tmp_path):

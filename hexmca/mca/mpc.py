@@ -71,6 +71,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import control as ct
@@ -84,6 +85,7 @@ from hexmca.blocks.vestibular import canal_tf, otolith_tf
 from hexmca.conventions import G
 from hexmca.parameters import CanalParams, ClassicalParams, OtolithParams, SafetyParams, _Params
 from hexmca.platform import AXES, PlatformGeometry, default_geometry, inverse_kinematics
+from hexmca.signals import ROTATIONAL, SIX_AXES, TRANSLATIONAL, check_channels, names, vehicle_inputs
 
 _SOLVED = int(osqp.SolverStatus.OSQP_SOLVED)
 # stopped early (iteration or time limit, or solved to low accuracy): the iterate may be used
@@ -119,7 +121,11 @@ class MPCParams(_Params):
     (iteration or time limit, or solved inaccurately) is used when its primal
     residual is at most this (the rows are normalised by their limits: 1e-3
     is 0.1 % of a limit, well inside ``margin``); otherwise, and whenever
-    OSQP fails, the fallback applies. ``relinearise`` (m or rad): when the
+    OSQP fails, the fallback applies. ``max_violation``: a solution whose
+    plan (slack aside) is beyond a joint-space limit by more than this
+    fraction of the limit is refused (the fallback applies): a sign of an
+    iterate far from converged. A warm-started solve that fails is tried once
+    more from a fresh solver before the fallback. ``relinearise`` (m or rad): when the
     plan ends up farther than this from the poses its joint-space rows were
     linearised at, they are linearised at the plan and the QP is solved once
     more. ``matrix_tol``: while no joint-space row's gradient has changed by
@@ -146,6 +152,7 @@ class MPCParams(_Params):
     w_pos: float = 0.05
     w_vel: float = 0.05
     w_angle: float = 0.05
+    w_yaw: float = 0.05
     w_rate: float = 0.0
     terminal: float = 2.0
     soft_penalty: float = 1e3
@@ -154,6 +161,7 @@ class MPCParams(_Params):
     eps: float = 1e-3
     time_limit: float | None = 0.008
     accept_residual: float = 1e-3
+    max_violation: float = 1.0
     relinearise: float = 0.02
     matrix_tol: float = 0.02
     perception: float | None = 0.7
@@ -169,7 +177,7 @@ class MPCParams(_Params):
             raise ValueError(f"move_blocks must be positive integers summing to horizon={self.horizon}, "
                              f"got {self.move_blocks!r}")
         object.__setattr__(self, "move_blocks", blocks)
-        for n in ("w_sf", "w_av", "r_acc", "r_alpha", "rd_acc", "rd_alpha", "w_pos", "w_vel", "w_angle",
+        for n in ("w_sf", "w_av", "r_acc", "r_alpha", "rd_acc", "rd_alpha", "w_pos", "w_vel", "w_angle", "w_yaw",
                   "w_rate", "terminal"):
             check_nonnegative(n, getattr(self, n))
         check_positive("soft_penalty", self.soft_penalty)
@@ -182,6 +190,7 @@ class MPCParams(_Params):
             check_positive("time_limit", self.time_limit, "s")
         check_positive("brake_tau", self.brake_tau, "s")
         check_nonnegative("accept_residual", self.accept_residual)
+        check_positive("max_violation", self.max_violation)
         check_positive("relinearise", self.relinearise)
         if not 0 <= self.matrix_tol < 1:
             raise ValueError(f"matrix_tol must be in [0, 1), got {self.matrix_tol!r}")
@@ -198,25 +207,43 @@ class Cues:
     """The channels of the prediction model, as rows over the pose.
 
     ``dofs``: the pose axes the MCA moves; ``otolith``: per translational cue
-    ``(axis, tilt axis, sign)`` with the linearised specific force
+    ``(axis, tilt axis or None, sign)`` with the linearised specific force
     ``a_axis + sign G tilt`` (ISO 8855: ``("x", "pitch", -1)``,
-    ``("y", "roll", +1)``); ``canal``: the rotational cues (axes whose rate the
-    canal senses; the tilt limits apply to them).
+    ``("y", "roll", +1)``, heave ``("z", None, 0)``); ``canal``: the
+    rotational cues (axes whose rate the canal senses); ``tilt``: the
+    rotational cues whose low-frequency part is tilt coordination (roll and
+    pitch when sway and surge are cued), under the tilt-rate and
+    -acceleration limits. :func:`cues_of` gives them for a set of channels.
     """
 
     dofs: tuple = ("x", "pitch")
     otolith: tuple = (("x", "pitch", -1.0),)
     canal: tuple = ("pitch",)
+    tilt: tuple = ("pitch",)
 
     def __post_init__(self):
         if set(self.dofs) - set(AXES) or len(set(self.dofs)) != len(self.dofs):
             raise ValueError(f"dofs must be distinct axes of {AXES}, got {self.dofs!r}")
         for ax, tilt, _ in self.otolith:
-            if ax not in self.dofs or tilt not in self.dofs:
-                raise ValueError(f"otolith cue ({ax}, {tilt}) needs both axes in dofs {self.dofs}")
+            if ax not in self.dofs or (tilt is not None and tilt not in self.dofs):
+                raise ValueError(f"otolith cue ({ax}, {tilt}) needs its axes in dofs {self.dofs}")
         for ax in self.canal:
             if ax not in self.dofs:
                 raise ValueError(f"canal cue {ax} needs its axis in dofs {self.dofs}")
+        if set(self.tilt) - set(self.canal):
+            raise ValueError(f"tilt axes {self.tilt!r} must be canal cues {self.canal!r}")
+
+
+def cues_of(channels) -> Cues:
+    """The :class:`Cues` of ``channels`` (:func:`hexmca.signals.check_channels`):
+    every channel moved and sensed, tilt coordination as the other MCAs have it
+    (surge into pitch, sway into roll, :data:`hexmca.signals.TILT`)."""
+    chans = check_channels(channels)
+    oto = tuple((a, names(a).tilt_axis if names(a).tilt_axis in chans else None, names(a).tilt_sign)
+                for a in chans if a in TRANSLATIONAL)
+    canal = tuple(a for a in chans if a in ROTATIONAL)
+    tilted = {t for _, t, _ in oto if t is not None}
+    return Cues(dofs=chans, otolith=oto, canal=canal, tilt=tuple(a for a in canal if a in tilted))
 
 
 LONGITUDINAL_CUES = Cues()
@@ -236,32 +263,37 @@ def _ss(tf):
     return np.asarray(s.A), np.asarray(s.B), np.asarray(s.C), np.asarray(s.D)
 
 
+def _of(params, axis):
+    """``params``' record for ``axis``: one record for every axis, or a mapping axis -> record."""
+    return params[axis] if isinstance(params, Mapping) else params
+
+
 @dataclass
 class LinearModel:
     """The prediction model x' = A x + B u, sensed outputs y = C x.
 
     State: (position, rate) of each dof, then 2 otolith states per
-    translational cue, 2 canal states per rotational cue, then per rotational
-    cue its tilt: the angle low-passed, ``tilt' = w (angle - tilt)``. Input:
+    translational cue, 2 canal states per rotational cue, then per tilt axis
+    its tilt: the angle low-passed, ``tilt' = w (angle - tilt)``. Input:
     the acceleration of each dof. Outputs: the sensed specific forces, then
-    the sensed rates.
+    the sensed rates. ``omega_tilt``: ``w`` per tilt axis.
     """
 
     cues: Cues
     a: np.ndarray
     b: np.ndarray
     c: np.ndarray
-    omega_tilt: float = 0.5
+    omega_tilt: np.ndarray
     pos: np.ndarray = field(init=False)   # state index of each dof's position
     vel: np.ndarray = field(init=False)   # ... and rate
-    tilt: np.ndarray = field(init=False)  # state index of each rotational cue's tilt
+    tilt: np.ndarray = field(init=False)  # state index of each tilt axis's tilt
 
     def __post_init__(self):
         nd = len(self.cues.dofs)
         self.pos = np.arange(nd) * 2
         self.vel = self.pos + 1
-        nc = len(self.cues.canal)
-        self.tilt = self.a.shape[0] - nc + np.arange(nc)
+        nt = len(self.cues.tilt)
+        self.tilt = self.a.shape[0] - nt + np.arange(nt)
 
     @property
     def nx(self):
@@ -275,58 +307,62 @@ class LinearModel:
         return _zoh(self.a, self.b, dt)
 
 
-def linear_model(cues: Cues, otolith_p: OtolithParams, canal_p: CanalParams,
-                 omega_tilt: float = 0.5) -> LinearModel:
-    """The continuous prediction model of :class:`LinearModel`; ``omega_tilt``
-    (rad/s): the low-pass that defines the tilt part of an angle."""
+def linear_model(cues: Cues, otolith_p=OtolithParams(), canal_p=CanalParams(), omega_tilt=0.5) -> LinearModel:
+    """The continuous prediction model of :class:`LinearModel`. ``otolith_p``,
+    ``canal_p``: one record for every axis or a mapping axis -> record;
+    ``omega_tilt`` (rad/s, one value or a mapping tilt axis -> value): the
+    low-pass that defines the tilt part of an angle."""
     nd = len(cues.dofs)
-    ao, bo, co, do = _ss(otolith_tf(otolith_p))
-    ac, bc, cc, dc = _ss(canal_tf(canal_p))
-    if np.any(do):
-        raise ValueError("the otolith model must be strictly proper")
-    no, nc = len(cues.otolith), len(cues.canal)
-    nx = 2 * nd + 2 * no + 3 * nc
+    no, nc, nt = len(cues.otolith), len(cues.canal), len(cues.tilt)
+    nx = 2 * nd + 2 * no + 2 * nc + nt
     a, b = np.zeros((nx, nx)), np.zeros((nx, nd))
     c = np.zeros((no + nc, nx))
     for d in range(nd):
         a[2 * d, 2 * d + 1] = 1.0
         b[2 * d + 1, d] = 1.0
     for j, (ax, tilt, sign) in enumerate(cues.otolith):
+        ao, bo, co, do = _ss(otolith_tf(_of(otolith_p, ax)))
+        if np.any(do):
+            raise ValueError("the otolith model must be strictly proper")
         s = 2 * nd + 2 * j
         a[s:s + 2, s:s + 2] = ao
         b[s:s + 2, cues.dofs.index(ax)] = bo[:, 0]           # f = a_ax + sign G tilt
-        a[s:s + 2, 2 * cues.dofs.index(tilt)] += sign * G * bo[:, 0]
+        if tilt is not None:
+            a[s:s + 2, 2 * cues.dofs.index(tilt)] += sign * G * bo[:, 0]
         c[j, s:s + 2] = co[0]
     for j, ax in enumerate(cues.canal):
+        ac, bc, cc, dc = _ss(canal_tf(_of(canal_p, ax)))
         s = 2 * nd + 2 * no + 2 * j
         vel = 2 * cues.dofs.index(ax) + 1
         a[s:s + 2, s:s + 2] = ac
         a[s:s + 2, vel] += bc[:, 0]
         c[no + j, s:s + 2] = cc[0]
         c[no + j, vel] += dc[0, 0]
-        t = 2 * nd + 2 * no + 2 * nc + j
-        a[t, vel - 1], a[t, t] = omega_tilt, -omega_tilt
-    return LinearModel(cues, a, b, c, omega_tilt)
+    w = np.array([float(_of(omega_tilt, ax)) for ax in cues.tilt])
+    for j, ax in enumerate(cues.tilt):
+        t, angle = 2 * nd + 2 * no + 2 * nc + j, 2 * cues.dofs.index(ax)
+        a[t, angle], a[t, t] = w[j], -w[j]
+    return LinearModel(cues, a, b, c, w)
 
 
-def reference_model(cues: Cues, otolith_p: OtolithParams, canal_p: CanalParams):
+def reference_model(cues: Cues, otolith_p=OtolithParams(), canal_p=CanalParams()):
     """The scaled vehicle through the vestibular models. Input: scaled
     specific force per translational cue, scaled rate per rotational cue.
     State: 2 otolith states per translational cue, then 2 canal states per
     rotational cue. Returns (A, B, C, D), outputs the sensed specific forces
     and rates."""
-    ao, bo, co, _ = _ss(otolith_tf(otolith_p))
-    ac, bc, cc, dc = _ss(canal_tf(canal_p))
     no, nc = len(cues.otolith), len(cues.canal)
     nx = 2 * no + 2 * nc
     a = np.zeros((nx, nx))
     b = np.zeros((nx, no + nc))
     c = np.zeros((no + nc, nx))
     d = np.zeros((no + nc, no + nc))
-    for j in range(no):
+    for j, (ax, _, _) in enumerate(cues.otolith):
+        ao, bo, co, _ = _ss(otolith_tf(_of(otolith_p, ax)))
         s = 2 * j
         a[s:s + 2, s:s + 2], b[s:s + 2, j], c[j, s:s + 2] = ao, bo[:, 0], co[0]
-    for j in range(nc):
+    for j, ax in enumerate(cues.canal):
+        ac, bc, cc, dc = _ss(canal_tf(_of(canal_p, ax)))
         s = 2 * no + 2 * j
         a[s:s + 2, s:s + 2], b[s:s + 2, no + j] = ac, bc[:, 0]
         c[no + j, s:s + 2], d[no + j, no + j] = cc[0], dc[0, 0]
@@ -337,17 +373,30 @@ class MPCController:
     """The QP of the MPC MCA (see the module doc): :meth:`solve` plans from a
     model state, the reference state and input, and the previous input."""
 
-    def __init__(self, p: MPCParams = MPCParams(), classical: ClassicalParams = ClassicalParams(),
-                 otolith_p: OtolithParams = OtolithParams(), canal_p: CanalParams = CanalParams(),
-                 geometry: PlatformGeometry | None = None, cues: Cues = LONGITUDINAL_CUES):
+    def __init__(self, p: MPCParams = MPCParams(), classical=ClassicalParams(), otolith_p=OtolithParams(),
+                 canal_p=CanalParams(), geometry: PlatformGeometry | None = None, cues: Cues = LONGITUDINAL_CUES):
+        """``classical``, ``otolith_p``, ``canal_p``: one record for every axis or
+        a mapping axis -> record (the scale factors are not used here: the
+        inputs come scaled). Per axis, the perception thresholds are the
+        records' ``threshold_of(axis)``; the sensed-error weights ``w_sf`` and
+        ``w_av`` are those of the axis whose threshold is the record's
+        ``threshold`` (x, pitch), and an axis with another threshold weighs
+        its error by the square of their ratio (every error in units of its threshold)."""
         self.p, self.cues = p, cues
         self.geometry = geometry or default_geometry()
-        self.model = linear_model(cues, otolith_p, canal_p, classical.rotational_hp.omega_b)
+        src = {t: ax for ax, t, _ in cues.otolith if t is not None}       # tilt axis -> the channel tilting it
+        omega_tilt = {t: _of(classical, t).rotational_hp.omega_b for t in cues.tilt}
+        self.model = linear_model(cues, otolith_p, canal_p, omega_tilt)
         self.phi, self.gam = self.model.discrete(p.step)
         self.ref = reference_model(cues, otolith_p, canal_p)
         self.ref_phi, self.ref_gam = _zoh(self.ref[0], self.ref[1], p.step)
-        self.tilt = classical.tilt
-        self.canal_threshold = canal_p.threshold
+        self.tilt = [_of(classical, src[t]).tilt for t in cues.tilt]
+        self.canal_threshold = np.array([_of(canal_p, ax).threshold_of(ax) for ax in cues.canal])
+        self.otolith_threshold = np.array([_of(otolith_p, ax).threshold_of(ax) for ax, _, _ in cues.otolith])
+        self._w_sensed = np.array([p.w_sf * (_of(otolith_p, ax).threshold / _of(otolith_p, ax).threshold_of(ax)) ** 2
+                                   for ax, _, _ in cues.otolith] +
+                                  [p.w_av * (_of(canal_p, ax).threshold / _of(canal_p, ax).threshold_of(ax)) ** 2
+                                   for ax in cues.canal])
         self.index = np.array([AXES.index(d) for d in cues.dofs])
         nd, nx, n = len(cues.dofs), self.model.nx, p.horizon
         self.nd, self.nx, self.n = nd, nx, n
@@ -358,7 +407,11 @@ class MPCController:
         # at its start (inputs); one slack per block
         self._xst = np.cumsum(p.move_blocks) - 1          # index into the predicted states x_1..x_N
         self._ust = self._xst + 1 - np.asarray(p.move_blocks)   # stage of each block's first input
-        self.nz = self.nU + self.m            # variables: input blocks, one slack per block
+        # variables: input blocks, then two slacks per block: one for its joint-space rows, one
+        # for its perception rows (tilt, sensed rate), so that a cue the platform cannot give
+        # never loosens a joint-space limit
+        self.ns = 2 * self.m
+        self.nz = self.nU + self.ns
         self.trans = np.array([AXES.index(d) < 3 for d in cues.dofs])
         # condensed prediction x_k = Sx_k x0 + Su_k U, k = 1..N
         self.sx = np.empty((n, nx, nx))
@@ -384,11 +437,10 @@ class MPCController:
     def _build_cost(self):
         p, nx, nd, n = self.p, self.nx, self.nd, self.n
         cy = self.model.c
-        no = len(self.cues.otolith)
-        wy = np.diag([p.w_sf] * no + [p.w_av] * len(self.cues.canal))
+        wy = np.diag(self._w_sensed)
         qw = np.zeros(nx)
         for d in range(nd):
-            qw[2 * d] = p.w_pos if self.trans[d] else p.w_angle
+            qw[2 * d] = p.w_pos if self.trans[d] else (p.w_yaw if self.cues.dofs[d] == "yaw" else p.w_angle)
             qw[2 * d + 1] = p.w_vel if self.trans[d] else p.w_rate
         qy = cy.T @ wy @ cy
         self._qk = np.array([p.step * (qy + np.diag(qw * (p.terminal if k == n - 1 else 1.0)))
@@ -407,14 +459,14 @@ class MPCController:
         big[:self.nU, :self.nU] = COST_SCALE * 0.5 * (h + h.T)
         # a quadratic term on the scaled slacks as well (keeps the L1 penalty exact: it adds
         # nothing at zero violation) speeds ADMM up on the degenerate rows
-        big[self.nU:, self.nU:] = SLACK_QUADRATIC * np.eye(self.m)
+        big[self.nU:, self.nU:] = SLACK_QUADRATIC * np.eye(self.ns)
         self.P = sp.triu(sp.csc_matrix(big), format="csc")
         self._qy = p.step * (wy @ cy)        # the reference's term: -x_k^T qy^T r_k
         self._q0 = np.zeros(self.nz)
         # slack variable j is sigma_j = kappa_j s_j with kappa_j the block's penalty weight, so
         # its cost is sigma_j and its dual stays of order 1 (a raw penalty of 1e2..1e3 needs
         # thousands of ADMM iterations to build up the multipliers)
-        self._kappa = p.soft_penalty * np.asarray(p.move_blocks, float) * p.step
+        self._kappa = np.tile(p.soft_penalty * np.asarray(p.move_blocks, float) * p.step, 2)
         self._q0[self.nU:] = 1.0
         self._kappa = self._kappa * COST_SCALE
 
@@ -449,26 +501,35 @@ class MPCController:
         nd, m = self.nd, self.m
         self._legs = self._mirrored_legs()
         nl = self._legs.size
-        rot = [self.cues.dofs.index(a) for a in self.cues.canal]
-        self._rot = rot
+        nt = len(self.cues.tilt)
         # rows on the state at the end of each block, then rows on each block's first input
         self._x_groups = [("leg", nl), ("stop", nl), ("speed", nl), ("joint_u", nl), ("joint_l", nl)]
-        if rot:
-            self._x_groups += [("tilt_rate", len(rot)), ("tilt_accel", len(rot)), ("sensed_rate", len(rot))]
+        if nt:
+            self._x_groups += [("tilt_rate", nt), ("tilt_accel", nt)]
+        # the sensed rate error of the tilt axes within the canal threshold: where a tilt
+        # could be felt as rotation (yaw's sustained rates in a long turn are beyond any
+        # platform's yaw range: its error is left to the cost)
+        self._perceived = np.array([self.cues.canal.index(a) for a in self.cues.tilt], int)
+        if nt:
+            self._x_groups += [("sensed_rate", nt)]
         self._u_groups = [("accel", nl)]
         self._px = sum(per for _, per in self._x_groups)
         self._pu = sum(per for _, per in self._u_groups)
-        rows, cols = [np.arange(m)], [self.nU + np.arange(m)]      # slacks >= 0
-        count = m
+        ns = self.ns
+        rows, cols = [np.arange(ns)], [self.nU + np.arange(ns)]      # slacks >= 0
+        count = ns
+        self._nphys = 5 * nl            # the x rows of a block that are joint-space rows; then perception
         for per, kind in ((self._px, "x"), (self._pu, "u")):
             for j in range(m):
                 # the state at the end of block j depends on the blocks up to j; an input row on block j's only
                 ucols = np.arange(nd * (j + 1)) if kind == "x" else nd * j + np.arange(nd)
-                c = np.concatenate([ucols, [self.nU + j]])
-                r = count + np.arange(2 * per)
-                rows.append(np.repeat(r, c.size))
-                cols.append(np.tile(c, r.size))
-                count += 2 * per
+                phys = per if kind == "u" else self._nphys
+                for n_rows, slack in ((phys, self.nU + j), (per - phys, self.nU + m + j)):
+                    c = np.concatenate([ucols, [slack]])
+                    r = count + np.arange(2 * n_rows)
+                    rows.append(np.repeat(r, c.size))
+                    cols.append(np.tile(c, r.size))
+                    count += 2 * n_rows
         r, c = np.concatenate(rows), np.concatenate(cols)
         self._rows, self._cols = r, c
         self.n_con = count
@@ -487,6 +548,10 @@ class MPCController:
         self._at_u = np.searchsorted(self._lin_stages, us)
         self._sx_chk, self._su_chk = self.sx[self._xst], self.su[self._xst]
         self._used = None        # the row coefficients of the matrix OSQP holds
+        # the joint-space rows (leg length, stopping, speed, passive joints; leg acceleration)
+        px_phys = np.zeros((m, self._px, 2), bool)
+        px_phys[:, :self._nphys] = True
+        self._phys_rows = self.ns + np.flatnonzero(np.concatenate([px_phys.ravel(), np.ones(2 * m * self._pu, bool)]))
         self._build_row_constants()
 
     def _build_row_constants(self):
@@ -507,23 +572,22 @@ class MPCController:
         blo[:, 3 * nl:4 * nl] = math.cos((1 - mg) * lim.upper_joint_angle) / k["sc_u"]
         blo[:, 4 * nl:5 * nl] = math.cos((1 - mg) * lim.lower_joint_angle) / k["sc_l"]
         bhi[:, 3 * nl:5 * nl] = np.inf
-        if self._rot:
-            r_lim, a_lim = self.tilt.rate_limit, self.tilt.accel_limit
-            nr = len(self._rot)
-            w = self.model.omega_tilt
-            pos, vel = self.model.pos, self.model.vel
-            at = 5 * nl
-            for j, d in enumerate(self._rot):      # tilt rate w (angle - tilt); its derivative
-                t = self.model.tilt[j]
-                cx[:, at + j, pos[d]], cx[:, at + j, t] = w / r_lim, -w / r_lim
-                if a_lim is not None:
-                    acc = at + nr + j
-                    cx[:, acc, vel[d]], cx[:, acc, pos[d]], cx[:, acc, t] = w / a_lim, -w * w / a_lim, w * w / a_lim
-            blo[:, at:at + 2 * nr], bhi[:, at:at + 2 * nr] = -1.0, 1.0
-            no = len(self.cues.otolith)
-            cx[:, at + 2 * nr:at + 3 * nr] = self.model.c[no:no + nr][None] / self.canal_threshold
-            thr = np.inf if p.perception is None else p.perception * self.canal_threshold
-            k["tc"] = thr / self.canal_threshold
+        pos, vel = self.model.pos, self.model.vel
+        at, nt = 5 * nl, len(self.cues.tilt)
+        w = self.model.omega_tilt
+        for j, ax in enumerate(self.cues.tilt):      # tilt rate w (angle - tilt); its derivative
+            d, t = self.cues.dofs.index(ax), self.model.tilt[j]
+            r_lim, a_lim = self.tilt[j].rate_limit, self.tilt[j].accel_limit
+            cx[:, at + j, pos[d]], cx[:, at + j, t] = w[j] / r_lim, -w[j] / r_lim
+            if a_lim is not None:
+                acc = at + nt + j
+                cx[:, acc, vel[d]], cx[:, acc, pos[d]] = w[j] / a_lim, -w[j] ** 2 / a_lim
+                cx[:, acc, t] = w[j] ** 2 / a_lim
+        blo[:, at:at + 2 * nt], bhi[:, at:at + 2 * nt] = -1.0, 1.0
+        no, pr = len(self.cues.otolith), self._perceived
+        at += 2 * nt                                 # the sensed rate error, in units of its threshold
+        cx[:, at:at + pr.size] = (self.model.c[no + pr] / self.canal_threshold[pr, None])[None]
+        k["tc"] = np.inf if p.perception is None else p.perception
         self._row_k, self._cx0, self._blo0, self._bhi0 = k, cx, blo, bhi
 
     def values(self, dense):
@@ -597,10 +661,11 @@ class MPCController:
         g0[:, 4 * nl:5 * nl] = cl[ix] / k["sc_l"]
         lin = slice(5 * nl, self._px)
         g0[:, lin] = np.einsum("kpi,ki->kp", self._cx0[:, lin], xbar)
-        if self._rot:      # the sensed rate error within the canal threshold (perception)
-            no, nr = len(self.cues.otolith), len(self._rot)
-            r_av = refs[self._xst, no:no + nr] / self.canal_threshold
-            blo[:, -nr:], bhi[:, -nr:] = r_av - k["tc"], r_av + k["tc"]
+        pr = self._perceived
+        if pr.size:        # the sensed rate error within the canal threshold (perception)
+            no = len(self.cues.otolith)
+            r_av = refs[self._xst][:, no + pr] / self.canal_threshold[pr]
+            blo[:, -pr.size:], bhi[:, -pr.size:] = r_av - k["tc"], r_av + k["tc"]
         # input rows: the legs' acceleration  curv + J u  within [-1, 1]
         cu_, gu0 = lg[iu] / k["amax"], curv[iu] / k["amax"]                                   # (M, legs, nd), (M, legs)
         changed = True
@@ -621,23 +686,25 @@ class MPCController:
         shift = g0 + np.einsum("kpi,ki->kp", cx, free - xbar)
         a = np.zeros((self.n_con, self.nz))
         lo, hi = np.empty(self.n_con), np.empty(self.n_con)
-        a[np.arange(m), self.nU + np.arange(m)] = 1.0
-        lo[:m], hi[:m] = 0.0, inf
+        ns, ph, blk = self.ns, self._nphys, np.arange(m)
+        a[np.arange(ns), self.nU + np.arange(ns)] = 1.0
+        lo[:ns], hi[:ns] = 0.0, inf
         inv_k = 1.0 / self._kappa
-        ox_ = m + 2 * m * self._px
-        ax = a[m:ox_].reshape(m, self._px, 2, self.nz)
+        ox_ = ns + 2 * m * self._px
+        ax = a[ns:ox_].reshape(m, self._px, 2, self.nz)
         ax[:, :, 0, :self.nU], ax[:, :, 1, :self.nU] = row_u, row_u
-        ax[np.arange(m), :, 0, self.nU + np.arange(m)] = inv_k[:, None]
-        ax[np.arange(m), :, 1, self.nU + np.arange(m)] = -inv_k[:, None]
-        lx, hx = lo[m:ox_].reshape(m, self._px, 2), hi[m:ox_].reshape(m, self._px, 2)
+        for side, sign in ((0, 1.0), (1, -1.0)):
+            ax[blk, :ph, side, self.nU + blk] = sign * inv_k[:m, None]
+            ax[blk, ph:, side, self.nU + m + blk] = sign * inv_k[m:, None]
+        lx, hx = lo[ns:ox_].reshape(m, self._px, 2), hi[ns:ox_].reshape(m, self._px, 2)
         lx[..., 0], hx[..., 0] = blo - shift, inf
         lx[..., 1], hx[..., 1] = -inf, bhi - shift
         au = a[ox_:].reshape(m, self._pu, 2, self.nz)
         for j in range(m):
             au[j, :, 0, nd * j:nd * j + nd] = cu_[j]
             au[j, :, 1, nd * j:nd * j + nd] = cu_[j]
-        au[np.arange(m), :, 0, self.nU + np.arange(m)] = inv_k[:, None]
-        au[np.arange(m), :, 1, self.nU + np.arange(m)] = -inv_k[:, None]
+        au[blk, :, 0, self.nU + blk] = inv_k[:m, None]
+        au[blk, :, 1, self.nU + blk] = -inv_k[:m, None]
         lu, hu = lo[ox_:].reshape(m, self._pu, 2), hi[ox_:].reshape(m, self._pu, 2)
         lu[..., 0], hu[..., 0] = -1.0 - gu0, inf
         lu[..., 1], hu[..., 1] = -inf, 1.0 - gu0
@@ -693,17 +760,34 @@ class MPCController:
         seconds, (x, y)): z is the solution when OSQP reports it solved, (x, y)
         its last primal and dual iterate (the next warm start); ``warm``
         (x, y) continues the solver, None starts a fresh one."""
-        if lin_poses is None:
-            lin_poses = np.repeat(np.concatenate([x0[self.model.pos], x0[self.model.vel]])[None],
-                                  self.n + 1, axis=0)
+        cold = lin_poses is None
+        if cold:
+            lin_poses = self._held(x0)
         refs = self.references(s0, r_in)
         q = self.q_vector(x0, refs, u_prev)
         fresh = warm is None or self.solver is None
         if fresh:
             self._used = None
         a, lo, hi, changed = self.constraints(x0, lin_poses, refs, keep_tol=self.p.matrix_tol)
+        z, status, el, last = self._attempt(q, a, lo, hi, changed, None if fresh else warm)
+        if z is None and not (fresh and cold):
+            # a warm start, or rows linearised along the previous plan, can leave ADMM
+            # stalled where a cold start (a fresh solver, the rows linearised at the
+            # current pose) converges: one more attempt from scratch
+            self._used = None
+            a, lo, hi, changed = self.constraints(x0, self._held(x0), refs)
+            z, status, el2, last = self._attempt(q, a, lo, hi, changed, None)
+            el += el2
+        return z, status, el, last
+
+    def _held(self, x0):
+        """Linearisation poses and rates (N + 1, 2 nd): x0's at every stage."""
+        return np.repeat(np.concatenate([x0[self.model.pos], x0[self.model.vel]])[None], self.n + 1, axis=0)
+
+    def _attempt(self, q, a, lo, hi, changed, warm):
+        """One OSQP solve (``warm`` None: a fresh solver); (z or None, status, seconds, last iterate)."""
         t0, c0 = time.perf_counter(), time.thread_time()
-        if fresh:
+        if warm is None:
             self._setup(q, a, lo, hi)
         else:
             if changed:
@@ -716,22 +800,39 @@ class MPCController:
         status = res.info.status_val
         ok = (status == _SOLVED or (status in _STOPPED and res.info.prim_res <= self.p.accept_residual)) \
             and np.all(np.isfinite(res.x))
-        self.stats.append((el, res.info.status_val, res.info.iter, changed, fresh, cpu))
+        if ok:
+            # a plan beyond a limit by more than max_violation (of the limit), slack aside, is
+            # no plan (an iterate far from converged can have a small residual and be huge)
+            r = self._phys_rows
+            rows = a[r, :self.nU] @ res.x[:self.nU]
+            ok = bool(np.max(np.maximum(lo[r] - rows, rows - hi[r])) <= self.p.max_violation)
+        self.stats.append((el, status, res.info.iter, changed, warm is None, cpu))
         last = (res.x, res.y) if np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.y)) else None
-        return (res.x if ok else None), res.info.status_val, el, last
+        return (res.x if ok else None), status, el, last
 
     def inputs(self, z):
         """Input blocks (M, nd) of a solution."""
         return z[:self.nU].reshape(self.m, self.nd)
 
 
-MPC_INPUTS = ["u_x", "u_pitch"]
-MPC_OUTPUTS = ["a_x", "theta_rot_pitch", "tilt_pitch", "omega_rot_pitch", "tilt_rate_pitch", "x", "v_x",
-               "mpc_fallback"]
+def block_signals(cues: Cues) -> tuple[list[str], list[str]]:
+    """The MPC block's inputs (the scaled vehicle inputs ``u_<axis>``) and
+    outputs: per translational dof ``a_<axis>``, ``<axis>``, ``v_<axis>``; per
+    rotational dof ``theta_rot_<axis>``, ``omega_rot_<axis>`` and, tilted,
+    ``tilt_<axis>``, ``tilt_rate_<axis>``; then ``mpc_fallback``."""
+    inputs = [names(a).scaled for a, _, _ in cues.otolith] + [names(a).scaled for a in cues.canal]
+    outputs = []
+    for a in cues.dofs:
+        n = names(a)
+        if n.translational:
+            outputs += [n.accel, a, n.velocity]
+        else:
+            outputs += [n.angle, n.rate] + ([n.tilt, n.tilt_rate] if a in cues.tilt else [])
+    return inputs, outputs + ["mpc_fallback"]
 
 
 class MPCBlock:
-    """State update and output of the MPC block (longitudinal signals).
+    """State update and output of the MPC block (signals: :func:`block_signals`).
 
     State: the model state (nx), the applied input (nd), the reference state,
     the last reference input, the plan's input blocks (M x nd), the plan's age
@@ -755,9 +856,15 @@ class MPCBlock:
         self._decay = None if tau is None else np.exp(-np.arange(ctrl.n + 1) * ctrl.p.step / tau)
         self._last = None            # (x_next bytes, z, y) of the previous call: the warm start
         self._cache = None           # ((t, x, u) bytes, x_next) of the previous call
-        j = ctrl.cues.dofs
-        self._ix, self._ip = j.index("x"), j.index("pitch")
-        self._tilt = ctrl.model.tilt[ctrl.cues.canal.index("pitch")]
+        # the output: per dof (state index, kind) in block_signals' order
+        cues, m = ctrl.cues, ctrl.model
+        self._out = []
+        for i, a in enumerate(cues.dofs):
+            if AXES.index(a) < 3:
+                self._out.append(("accel", i, None))
+            else:
+                self._out.append(("rot", i, list(cues.tilt).index(a) if a in cues.tilt else None))
+        self._tilt_w = m.omega_tilt
 
     def _r_in(self, t, u):
         """Reference input over the horizon: held (causal) or the preview."""
@@ -833,21 +940,30 @@ class MPCBlock:
     def output(self, t, x, u=None, params=None):
         sl = self.sl
         xm, ucur = x[sl["x"]], x[sl["u"]]
-        pos, vel = self.c.model.pos, self.c.model.vel
-        pitch, rate = xm[pos[self._ip]], xm[vel[self._ip]]
-        tilt = xm[self._tilt]
-        tilt_rate = self.c.model.omega_tilt * (pitch - tilt)
-        return np.array([ucur[self._ix], pitch - tilt, tilt, rate - tilt_rate, tilt_rate,
-                         xm[pos[self._ix]], xm[vel[self._ix]], x[sl["flag"]][0]])
+        pos, vel, tilt = self.c.model.pos, self.c.model.vel, self.c.model.tilt
+        out = []
+        for kind, i, j in self._out:
+            if kind == "accel":
+                out += [ucur[i], xm[pos[i]], xm[vel[i]]]
+            elif j is None:
+                out += [xm[pos[i]], xm[vel[i]]]
+            else:
+                angle, rate, til = xm[pos[i]], xm[vel[i]], xm[tilt[j]]
+                tilt_rate = self._tilt_w[j] * (angle - til)
+                out += [angle - til, rate - tilt_rate, til, tilt_rate]
+        out.append(x[sl["flag"]][0])
+        return np.array(out)
 
 
 def mpc_block(controller: MPCController, dt: float, preview=None, name: str = "mpc") -> ct.NonlinearIOSystem:
-    """The MPC as a python-control block: inputs ``u_x``, ``u_pitch`` (the scaled
-    vehicle specific force and pitch rate), outputs :data:`MPC_OUTPUTS`;
-    output from the state only (``block.feedthrough = False``); the fast
-    engine calls it from Python (``block.python_block = True``)."""
+    """The MPC as a python-control block: inputs the scaled vehicle inputs
+    (``u_x``, ..., ``u_yaw`` of its cues), outputs those of
+    :func:`block_signals`; output from the state only
+    (``block.feedthrough = False``); the fast engine calls it from Python
+    (``block.python_block = True``)."""
     impl = MPCBlock(controller, dt, preview)
-    block = ct.nlsys(impl.update, impl.output, inputs=MPC_INPUTS, outputs=MPC_OUTPUTS,
+    inputs, outputs = block_signals(controller.cues)
+    block = ct.nlsys(impl.update, impl.output, inputs=inputs, outputs=outputs,
                      states=impl.nstates, dt=dt, name=name)
     block.python_block = True        # the fast engine calls it from Python (hexmca.engine)
     block.feedthrough = False
@@ -855,65 +971,72 @@ def mpc_block(controller: MPCController, dt: float, preview=None, name: str = "m
     return block
 
 
-def mpc(params: ClassicalParams = ClassicalParams(), mpc_params: MPCParams = MPCParams(), *,
-        dt: float | None = None, geometry: PlatformGeometry | None = None,
+def mpc(params: ClassicalParams | Mapping | None = None, mpc_params: MPCParams = MPCParams(), *,
+        dt: float | None = None, geometry: PlatformGeometry | None = None, channels=SIX_AXES,
         otolith_params=None, canal_params=None,
         preview=None, safety: SafetyParams = SafetyParams()) -> ct.InterconnectedSystem:
-    """The MPC MCA as a diagram of the other MCAs' shape (longitudinal):
+    """The MPC MCA on ``channels`` (default all six; :data:`hexmca.signals.LONGITUDINAL`
+    for the paper's surge/pitch pair) as a diagram of the other MCAs' shape:
     scale -> ``mpc`` -> ``platform_cues`` -> vestibular models, ``ik`` and
-    ``safety``, with their signal names. ``params`` gives the scale factors,
-    the cut-off below which pitch counts as tilt (``rotational_hp``), and the
-    tilt limits.
+    ``safety``, with their signal names. ``params`` (one record or per
+    channel, as for the other MCAs) gives the scale factors, the cut-off
+    below which roll and pitch count as tilt (their ``rotational_hp``), and
+    the tilt limits (the x and y channels' ``tilt``).
     ``preview``: None (causal, default) or a scenario (``Scenario``) or the
-    vehicle inputs (2, N) at ``dt`` whose future the MPC may see (offline).
+    vehicle inputs (channels, N) at ``dt`` whose future the MPC may see (offline).
     :func:`hexmca.mca.build` drops the keywords of the other MCAs (``fuzzy``)."""
-    from hexmca.blocks.kinematics import LEG_SIGNALS, LOWER_SIGNALS, UPPER_SIGNALS, ik_block
+    from hexmca.blocks.kinematics import ik_block
     from hexmca.mca.assembly import (
-        CMD_SIGNALS,
         DEFAULT_DT,
         _gain,
+        _outputs,
+        _per_channel,
         _platform_cues,
         _subsystem,
         _vestibular,
+        classical_params,
         vestibular_params,
     )
+    from hexmca.parameters import DEFAULT_CANAL, DEFAULT_OTOLITH
     from hexmca.safety.limiter import safety_block
-    from hexmca.signals import LONGITUDINAL, vehicle_inputs
 
     dt = DEFAULT_DT if dt is None else dt
     check_positive("dt", dt, "s")
     geometry = geometry or default_geometry()
-    chans = LONGITUDINAL
+    chans = check_channels(channels)
+    cues = cues_of(chans)
     inputs = vehicle_inputs(chans)
     vest = vestibular_params(chans, otolith_params, canal_params)
+    per = classical_params(chans, params)
+    scales = np.array([per[a].scale_translational if a in TRANSLATIONAL else per[a].scale_rotational
+                       for a in chans])
     if preview is not None:
         if hasattr(preview, "specific_force_x"):
             from hexmca.mca.simulate import scenario_inputs
 
             preview = scenario_inputs(preview, inputs)
         preview = np.asarray(preview, float)
-        if preview.ndim != 2 or preview.shape[0] != 2 or not np.all(np.isfinite(preview)):
-            raise ValueError(f"preview must be a scenario or finite vehicle inputs (2, N), got shape "
+        if preview.ndim != 2 or preview.shape[0] != len(chans) or not np.all(np.isfinite(preview)):
+            raise ValueError(f"preview must be a scenario or finite vehicle inputs ({len(chans)}, N), got shape "
                              f"{preview.shape}")
-        preview = preview * np.array([[params.scale_translational], [params.scale_rotational]])
-    ctrl = MPCController(mpc_params, params, vest["x"], vest["pitch"], geometry)
+        preview = preview * scales[:, None]
+    # the raw records (each axis's threshold_of and the record's own threshold set the weights)
+    oto = _per_channel("otolith parameters", otolith_params, DEFAULT_OTOLITH, OtolithParams)
+    can = _per_channel("canal parameters", canal_params, DEFAULT_CANAL, CanalParams)
+    ctrl = MPCController(mpc_params, per, oto, can, geometry, cues)
     scale = _subsystem(ct.interconnect(
-        [_gain(params.scale_translational, dt, inputs[0], "u_x", "scale_x"),
-         _gain(params.scale_rotational, dt, inputs[1], "u_pitch", "scale_pitch")],
-        inputs=inputs, outputs=["u_x", "u_pitch"], name="scale"))
+        [_gain(k, dt, names(a).vehicle, names(a).scaled, f"scale_{a}") for a, k in zip(chans, scales, strict=True)],
+        inputs=inputs, outputs=[names(a).scaled for a in chans], name="scale"))
     blocks = [scale, mpc_block(ctrl, dt, preview), _platform_cues(chans, dt),
               _vestibular(chans, vest, dt, "vehicle"),
               _vestibular(chans, vest, dt, "platform"),
               ik_block(geometry, dofs=chans, dt=dt, name="ik"),
               safety_block(geometry, dt, dofs=chans, margin=safety.margin, shrink=safety.shrink,
                            name="safety")]
-    outputs = ["u_x", "u_pitch", "x", "v_x", "a_x", "pitch", "omega_y_p", "f_x", "tilt_pitch", "tilt_rate_pitch",
-               "theta_rot_pitch", "omega_rot_pitch", "sf_x_vehicle", "sf_x_platform", "av_y_vehicle", "av_y_platform",
-               *LEG_SIGNALS, *UPPER_SIGNALS, *LOWER_SIGNALS, "d_joint", *CMD_SIGNALS, "safety_flags",
-               "pose_scale", "mpc_fallback"]
+    outputs = [o for o in _outputs(chans) if not o.startswith("f_tilt_")] + ["mpc_fallback"]
     sys = ct.interconnect(blocks, inputs=inputs, outputs=outputs,
                           name="mpc" if preview is None else "mpc_preview")
-    sys.channels, sys.vestibular, sys.geometry = chans, vest, geometry
+    sys.channels, sys.vestibular, sys.geometry, sys.classical = chans, vest, geometry, per
     return sys
 
 
