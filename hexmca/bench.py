@@ -232,12 +232,11 @@ def bench_mpc(seconds: float = 140.0, **mca_kwargs) -> dict:
 
 def bench_mpc_targets(**mca_kwargs) -> dict:
     """The MPC (causal, the defaults or ``mca_kwargs``) against the proposed
-    MCA (``adaptive_joint``, six axes) on every shipped scenario, by the fast
-    engine: sensed specific-force RMSE and correlation along x, raw (MPC
-    output) and command limit violations, the fraction of the time the
-    sensed pitch-rate error is above the canal threshold, fallback steps."""
-    import warnings
-
+    MCA (``adaptive_joint``), both on all six axes, on every shipped scenario,
+    by the fast engine: per translational axis the sensed specific-force RMSE
+    and correlation, per rotational axis the fraction of the time its sensed
+    rate error is above the canal threshold, raw (MPC output) and command
+    limit violations, fallback steps."""
     from hexmca.metrics import correlation, rmse, safety, workspace
     from hexmca.scenario.shipped import SHIPPED, load_shipped
 
@@ -247,32 +246,38 @@ def bench_mpc_targets(**mca_kwargs) -> dict:
         rows = {}
         for name in ("adaptive_joint", "mpc"):
             _log(f"{scen}: {name} ...")
-            with warnings.catch_warnings():       # the MPC cues surge and pitch only: it warns on the rest
-                warnings.filterwarnings("ignore", message=".* does not cue")
-                kw = mca_kwargs if name == "mpc" else {k: v for k, v in mca_kwargs.items() if k != "mpc_params"}
-                res = simulate(build(name, **kw), sc)
-            thr = res.vestibular["pitch"].threshold
-            rows[name] = {"sf_x_rmse": rmse(res["sf_x_vehicle"], res["sf_x_platform"]),
-                          "sf_x_corr": correlation(res["sf_x_vehicle"], res["sf_x_platform"]),
-                          "raw_violations": workspace(res)["violations"],
-                          "command_violations": safety(res)["command"]["violations"],
-                          "av_y_above": float(np.mean(np.abs(res["av_y_vehicle"] - res["av_y_platform"]) > thr)),
-                          "fallback_steps": int(res["mpc_fallback"].sum()) if "mpc_fallback" in res else 0}
-        rows["mpc"]["sf_x_rmse_change"] = rows["mpc"]["sf_x_rmse"] / rows["adaptive_joint"]["sf_x_rmse"] - 1.0
+            kw = mca_kwargs if name == "mpc" else {k: v for k, v in mca_kwargs.items() if k != "mpc_params"}
+            res = simulate(build(name, **kw), sc)
+            row = {}
+            for c in "xyz":
+                row[f"sf_{c}_rmse"] = rmse(res[f"sf_{c}_vehicle"], res[f"sf_{c}_platform"])
+                row[f"sf_{c}_corr"] = correlation(res[f"sf_{c}_vehicle"], res[f"sf_{c}_platform"])
+            for axis, c in (("roll", "x"), ("pitch", "y"), ("yaw", "z")):
+                err = np.abs(res[f"av_{c}_vehicle"] - res[f"av_{c}_platform"])
+                row[f"av_{c}_above"] = float(np.mean(err > res.vestibular[axis].threshold))
+            row.update(raw_violations=workspace(res)["violations"],
+                       command_violations=safety(res)["command"]["violations"],
+                       fallback_steps=int(res["mpc_fallback"].sum()) if "mpc_fallback" in res else 0)
+            rows[name] = row
+        mpc_row, fuzzy_row = rows["mpc"], rows["adaptive_joint"]
+        for c in "xyz":
+            mpc_row[f"sf_{c}_rmse_change"] = mpc_row[f"sf_{c}_rmse"] / fuzzy_row[f"sf_{c}_rmse"] - 1
         out[scen] = rows
     return out
 
 
 def format_mpc_targets(res: dict) -> str:
-    lines = ["| scenario | MCA | RMSE SSF x | CC SSF x | raw violations | command violations "
-             "| sensed pitch-rate error above threshold | fallback steps |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| scenario | MCA | RMSE SSF x | RMSE SSF y | RMSE SSF z | CC SSF x | CC SSF y | CC SSF z "
+             "| above threshold roll / pitch / yaw | raw violations | command violations | fallback steps |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for scen, rows in res.items():
         for name, r in rows.items():
-            change = f" ({100 * r['sf_x_rmse_change']:+.0f} %)" if "sf_x_rmse_change" in r else ""
-            lines.append(f"| {scen} | {name} | {r['sf_x_rmse']:.4f}{change} | {r['sf_x_corr']:.3f} | "
-                         f"{r['raw_violations']} | {r['command_violations']} | {100 * r['av_y_above']:.2f} % | "
-                         f"{r['fallback_steps']} |")
+            rm = " | ".join(f"{r[f'sf_{c}_rmse']:.4f}" + (f" ({100 * r[f'sf_{c}_rmse_change']:+.0f} %)"
+                                                          if f"sf_{c}_rmse_change" in r else "") for c in "xyz")
+            cc = " | ".join(f"{r[f'sf_{c}_corr']:.3f}" for c in "xyz")
+            above = " / ".join(f"{100 * r[f'av_{c}_above']:.2f} %" for c in "xyz")
+            lines.append(f"| {scen} | {name} | {rm} | {cc} | {above} | {r['raw_violations']} | "
+                         f"{r['command_violations']} | {r['fallback_steps']} |")
     return "\n".join(lines)
 
 

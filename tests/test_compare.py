@@ -70,8 +70,18 @@ def _rms(x):
     return float(np.sqrt(np.mean(x ** 2)))
 
 
-def test_uncued_axes_are_stated_on_the_six_axis_drive(tmp_path, capsys, six):
-    """The MPC cues surge and pitch only: the table, metrics.json and the CSV say so."""
+def test_uncued_axes_are_stated_on_the_six_axis_drive(tmp_path, capsys, six, monkeypatch):
+    """An MCA that cues surge and pitch only (the MPC restricted to them, the
+    registered factory replaced): the table, metrics.json and the CSV say so."""
+    import dataclasses
+    import functools
+
+    from hexmca.mca.mpc import mpc
+    from hexmca.mca.registry import REGISTRY
+    from hexmca.signals import LONGITUDINAL
+
+    monkeypatch.setitem(REGISTRY, "mpc", dataclasses.replace(REGISTRY["mpc"],
+                                                             factory=functools.partial(mpc, channels=LONGITUDINAL)))
     out, table = _run(tmp_path, capsys, "--no-plots", "--mca", "mpc", "--mca", "classical")
     m = json.loads((out / "metrics.json").read_text())
     assert m["mcas"]["mpc"]["cued_axes"] == ["x", "pitch"]

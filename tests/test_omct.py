@@ -175,21 +175,32 @@ def test_no_mca_amplifies_its_own_channel(name):
         assert max(gains) <= 1.1 * scale, (test, gains)
 
 
-def test_mpc_lateral_heave_yaw_tests_are_not_applicable(tmp_path, capsys):
-    """The MPC cues x and pitch only: its other six tests are reported as not
-    applicable, by the API and by ``hexmca omct``, without running them."""
-    from hexmca.cli import main
+def test_tests_of_uncued_channels_are_not_applicable(tmp_path):
+    """An MCA on the surge/pitch pair only (here the MPC with channels=LONGITUDINAL):
+    its other six tests are reported as not applicable, without running them,
+    and the CSV and the figure say so."""
+    from hexmca.omct import write_omct
+    from hexmca.signals import LONGITUDINAL
 
     others = ("roll", "yaw", "sway", "heave", "roll->sway", "sway->roll")
-    pts = omct("mpc", frequencies=[1.0], tests=others)
-    assert [p.test for p in pts] == list(others) and not any(p.applicable for p in pts)
-    assert main(["omct", "--mca", "mpc", "--test", "yaw", "sway->roll", "--out", str(tmp_path)]) == 0
-    out = capsys.readouterr().out
-    assert "not applicable to mpc (it does not cue their channels): yaw, sway->roll" in out
+    pts = omct("mpc", frequencies=[1.0, 2.0], tests=others, channels=LONGITUDINAL)
+    assert [p.test for p in pts] == [t for t in others for _ in (0, 1)] and not any(p.applicable for p in pts)
+    write_omct(pts, tmp_path, "mpc")
     data = np.genfromtxt(tmp_path / "omct_mpc.csv", delimiter=",", names=True, dtype=None, encoding="utf-8",
                          skip_header=CSV_HEADER.count("\n"))
-    assert len(data) == 24 and set(data["status"]) == {"not applicable"}
+    assert len(data) == 12 and set(data["status"]) == {"not applicable"}
     assert (tmp_path / "omct_mpc.png").stat().st_size > 1000
+
+
+def test_six_axis_mpc_runs_the_yaw_and_sway_tests():
+    """The MPC cues all six axes: its yaw and sway OMCT points are measured, and
+    its yaw-rate gain at 3 rad/s is near the scale factor (0.5), neither zero
+    nor amplified beyond 1.1 times it."""
+    p = ClassicalParams()
+    pts = omct("mpc", frequencies=[3.0], tests=("yaw", "sway"))
+    assert all(pt.applicable and np.isfinite(pt.gain) for pt in pts)
+    yaw = next(pt for pt in pts if pt.test == "yaw")
+    assert 0.5 * p.scale_rotational <= yaw.gain <= 1.1 * p.scale_rotational, yaw
 
 
 def test_a_run_the_safety_stage_limits_is_marked(classical, tmp_path):

@@ -66,14 +66,14 @@ def test_streaming_maps_a_diagram_with_fewer_inputs_by_label(six_axis_piece):
         np.testing.assert_allclose(outs[i], batch[label], rtol=0, atol=1e-9, err_msg=label)
 
 
-def test_streaming_feeds_the_longitudinal_mpc_its_two_inputs(six_axis_piece):
-    """The MPC (surge/pitch) gets, tick by tick, exactly the inputs simulate
+def test_streaming_feeds_the_mpc_its_six_inputs(six_axis_piece):
+    """The MPC (all six axes) gets, tick by tick, exactly the inputs simulate
     reads from the scenario. (Its outputs are not compared with a batch run:
     the QP solver has a wall-clock time limit, so two runs of the MPC on a
     loaded machine may differ.)"""
     short = _first(six_axis_piece, 300)
     mca = StreamingMCA("mpc")
-    assert mca.inputs == ["f_x_veh", "omega_y_veh"]
+    assert mca.inputs == ["f_x_veh", "f_y_veh", "f_z_veh", "omega_x_veh", "omega_y_veh", "omega_z_veh"]
     fed = []
     for r in np.column_stack([short.t, short.accel, short.omega]):
         assert mca.step(r).mode == "run"
