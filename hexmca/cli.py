@@ -161,7 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
     so = sub.add_parser("omct", help="the ten Objective Motion Cueing Tests (ICAO 9625)")
     so.add_argument("--mca", action="extend", nargs="+", choices=ALL_MCA_CHOICES, metavar="NAME",
                     help=f"MCAs to test (one or more, repeatable; of {', '.join(ALL_MCA_CHOICES)}; default: "
-                         "classical; mpc cues surge and pitch only, its other tests are reported as not applicable)")
+                         "classical)")
     so.add_argument("--test", action="extend", nargs="+", choices=OMCT_TESTS, metavar="TEST",
                     help=f"run only these tests (of {', '.join(OMCT_TESTS)}; default: all ten)")
     so.add_argument("--out", default="results", help="output directory (default: results)")

@@ -2,7 +2,7 @@
 Table III per channel and figures.
 
 The three MCAs of the paper cue all six pose coordinates (surge, sway, heave,
-roll, pitch, yaw); the MPC (``--mca mpc``) cues surge and pitch only. Every
+roll, pitch, yaw), and so does the MPC (``--mca mpc``). Every
 table and ``metrics.json`` is per channel (:mod:`hexmca.metrics`): a channel an
 MCA does not cue shows as ``not cued`` in the tables and has no keys in its
 metrics. The output also says which axes each MCA cues (``cued_axes``) and

@@ -107,16 +107,19 @@ FIELD_DOCS: dict[tuple[str, str], tuple[str, str]] = {
     ("MPCParams", "horizon"): ("", "MPC steps in the horizon"),
     ("MPCParams", "step"): ("s", "MPC step (the horizon is horizon * step)"),
     ("MPCParams", "move_blocks"): ("", "MPC steps each input is held over (move blocking); sums to horizon"),
-    ("MPCParams", "w_sf"): ("(m/s^2)^-2", "weight of the sensed specific-force error, per second"),
-    ("MPCParams", "w_av"): ("(rad/s)^-2", "weight of the sensed pitch-rate error, per second"),
-    ("MPCParams", "r_acc"): ("(m/s^2)^-2", "penalty on the surge acceleration"),
-    ("MPCParams", "r_alpha"): ("(rad/s^2)^-2", "penalty on the pitch acceleration"),
-    ("MPCParams", "rd_acc"): ("(m/s^3)^-2", "penalty on the surge acceleration's rate of change"),
-    ("MPCParams", "rd_alpha"): ("(rad/s^3)^-2", "penalty on the pitch acceleration's rate of change"),
-    ("MPCParams", "w_pos"): ("m^-2", "washout weight on the surge position"),
-    ("MPCParams", "w_vel"): ("(m/s)^-2", "washout weight on the surge velocity"),
-    ("MPCParams", "w_angle"): ("rad^-2", "washout weight on the pitch angle"),
-    ("MPCParams", "w_rate"): ("(rad/s)^-2", "washout weight on the pitch rate"),
+    ("MPCParams", "w_sf"): ("(m/s^2)^-2", "weight of the sensed specific-force error along x, per second "
+                                          "(other axes: by the ratio of their thresholds)"),
+    ("MPCParams", "w_av"): ("(rad/s)^-2", "weight of the sensed pitch-rate error, per second "
+                                          "(other axes: by the ratio of their thresholds)"),
+    ("MPCParams", "r_acc"): ("(m/s^2)^-2", "penalty on each translational acceleration"),
+    ("MPCParams", "r_alpha"): ("(rad/s^2)^-2", "penalty on each angular acceleration"),
+    ("MPCParams", "rd_acc"): ("(m/s^3)^-2", "penalty on the translational accelerations' rates of change"),
+    ("MPCParams", "rd_alpha"): ("(rad/s^3)^-2", "penalty on the angular accelerations' rates of change"),
+    ("MPCParams", "w_pos"): ("m^-2", "washout weight on each translational position"),
+    ("MPCParams", "w_vel"): ("(m/s)^-2", "washout weight on each translational velocity"),
+    ("MPCParams", "w_angle"): ("rad^-2", "washout weight on the roll and pitch angles"),
+    ("MPCParams", "w_yaw"): ("rad^-2", "washout weight on the yaw angle"),
+    ("MPCParams", "w_rate"): ("(rad/s)^-2", "washout weight on each angular rate"),
     ("MPCParams", "terminal"): ("", "factor of the washout at the horizon's last step"),
     ("MPCParams", "soft_penalty"): ("", "exact penalty per unit of normalised constraint violation"),
     ("MPCParams", "margin"): ("", "fraction of each joint-space limit the MPC keeps free"),
@@ -129,7 +132,7 @@ FIELD_DOCS: dict[tuple[str, str], tuple[str, str]] = {
                                               "triggers one more solve"),
     ("MPCParams", "matrix_tol"): ("", "relative change of the rows' gradients below which OSQP keeps "
                                       "its matrix"),
-    ("MPCParams", "perception"): ("", "sensed pitch-rate error kept within this fraction of the canal "
+    ("MPCParams", "perception"): ("", "sensed roll- and pitch-rate error kept within this fraction of the canal "
                                       "threshold (\"none\": no such row)"),
     ("MPCParams", "forecast_tau"): ("s", "causal forecast: the vehicle input decays with this time "
                                          "constant over the horizon (\"none\": held)"),

@@ -11,14 +11,14 @@ step. The formulation, weights and constraints are in docs/mpc.md; in short:
   (acceleration -> rate -> position; for an angle, angular acceleration ->
   rate -> angle); per translational cue, the otolith model
   (:func:`hexmca.blocks.vestibular.otolith_tf`) of the linearised specific
-  force ``a + s G theta`` (longitudinal: ``a_x - G pitch``,
+  force ``a + s G theta`` (``a_x - G pitch``, ``a_y + G roll``, ``a_z``,
   :mod:`hexmca.conventions`); per rotational cue, the canal model
   (:func:`hexmca.blocks.vestibular.canal_tf`) of the rate. The continuous
   model is sampled exactly (zero-order hold) at ``step`` for the prediction
-  and at ``dt`` for the block's own motion. Adding a channel is adding
-  entries to :class:`Cues`.
-* **Reference**: the vehicle's specific force and rate scaled by
-  ``ClassicalParams``' factors (1/5, 1/2), through the same vestibular
+  and at ``dt`` for the block's own motion. The channels are data
+  (:class:`Cues`, :func:`cues_of`): all six by default.
+* **Reference**: the vehicle's specific force and rate scaled by each
+  channel's ``ClassicalParams`` factors (1/5, 1/2), through the same vestibular
   models. Causal (default): a forecast from the present alone, the current
   scaled vehicle input decaying over the horizon with ``forecast_tau``
   (None: held at its current value), the reference models propagated from
@@ -30,19 +30,23 @@ step. The formulation, weights and constraints are in docs/mpc.md; in short:
 * **Constraints in joint space**, linearised each step at the predicted
   poses (the previous plan; at a cold start the current pose) through the
   inverse kinematics, for one leg of each mirrored pair (under surge and
-  pitch a platform symmetric about its x-z plane has three distinct legs):
+  pitch alone a platform symmetric about its x-z plane has three distinct
+  legs; with sway, roll or yaw all six are distinct):
   leg lengths, leg speeds, leg accelerations, the
   stopping distance of every leg within its stroke, the passive-joint
   angles (as ``cos(beta) >= cos(limit)``, smooth where the angle itself is
-  not), and the tilt: the low-frequency part of the platform's own pitch,
-  ``tilt = w / (s + w) pitch`` with ``w`` the classical MCA's rotational
-  high-pass cut-off (Eq. 9, 0.5 rad/s; the rest of the pitch is rotation,
+  not), and the tilt: the low-frequency part of the platform's own roll
+  and pitch, ``tilt = w / (s + w) pitch`` with ``w`` the classical MCA's
+  rotational high-pass cut-off (Eq. 9, 0.5 rad/s; the rest is rotation,
   which the canal cost judges), its rate and acceleration within
-  ``TiltParams``' 3 deg/s and 6 deg/s^2. All are soft, with one slack per
-  input block (rows normalised by their limits), so the QP is always
-  feasible. And perception: the sensed rate error within ``perception``
-  (0.7) of the canal threshold. The rows are checked at the end of each
-  input block (states) and at its start (inputs).
+  ``TiltParams``' 3 deg/s and 6 deg/s^2. And perception: the sensed roll-
+  and pitch-rate error within ``perception`` (0.7) of the canal threshold
+  (not yaw: a long turn's yaw rate is beyond any platform's yaw range).
+  All are soft (rows normalised by their limits), with two slacks per input
+  block, one for the joint-space rows and one for the perception rows, so
+  the QP is always feasible and an unreachable cue never loosens a
+  joint-space limit. The rows are checked at the end of each input block
+  (states) and at its start (inputs).
 * **Solver**: OSQP, warm-started, one sparsity pattern; the constraint
   matrix is given anew (a new factorisation) only when a row's gradients
   changed by more than ``matrix_tol`` since the matrix OSQP holds.
