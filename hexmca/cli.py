@@ -165,6 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--test", action="extend", nargs="+", choices=OMCT_TESTS, metavar="TEST",
                     help=f"run only these tests (of {', '.join(OMCT_TESTS)}; default: all ten)")
     so.add_argument("--out", default="results", help="output directory (default: results)")
+    so.add_argument("--frequency", action="extend", nargs="+", type=_positive, metavar="RAD_S",
+                    help="run only these frequencies (rad/s; default: the twelve of the OMCT, 0.1 to 25 rad/s)")
     so.add_argument("--amplitude-sf", type=_positive, default=1.0,
                     help="specific-force amplitude of the surge, sway, heave, surge->pitch and sway->roll tests "
                          "(m/s^2, default 1)")
@@ -248,7 +250,9 @@ def _omct(args) -> int:
     for mca in dict.fromkeys(args.mca or ["classical"]):
         print(f"OMCT of the {mca} MCA (gain; phase in aerospace axes, deg; at the driver's head)",
               file=sys.stderr, flush=True)
-        points = omct(mca, amplitudes=amps, log=lambda m: print(m, file=sys.stderr, flush=True), tests=tests, **kw)
+        freqs = {"frequencies": tuple(dict.fromkeys(args.frequency))} if args.frequency else {}
+        points = omct(mca, amplitudes=amps, log=lambda m: print(m, file=sys.stderr, flush=True), tests=tests,
+                      **freqs, **kw)
         print(f"{mca}\n{'test':<14}{'omega rad/s':>12}{'gain':>9}{'phase deg':>11}{'linear gain':>13}"
               f"{'linear phase':>14}")
         for p in points:

@@ -216,3 +216,14 @@ def test_a_run_the_safety_stage_limits_is_marked(classical, tmp_path):
     data = np.genfromtxt(csv, delimiter=",", names=True, dtype=None, encoding="utf-8",
                          skip_header=CSV_HEADER.count("\n"))
     assert data["status"][0] == "safety stage acted"
+
+
+def test_frequency_option_runs_only_those(tmp_path, capsys):
+    """``hexmca omct --frequency``: the points at the frequencies given, once each, in the CSV."""
+    from hexmca.cli import main
+
+    assert main(["omct", "--test", "yaw", "--frequency", "2", "0.5", "2", "--out", str(tmp_path)]) == 0
+    data = np.genfromtxt(tmp_path / "omct_classical.csv", delimiter=",", names=True, dtype=None, encoding="utf-8",
+                         skip_header=CSV_HEADER.count("\n"))
+    assert sorted(np.atleast_1d(data["omega_rad_s"]).tolist()) == [0.5, 2.0]
+    assert "yaw                  0.500" in capsys.readouterr().out
