@@ -50,6 +50,15 @@ def test_defaults_lie_inside_the_bounds_and_round_trip(mca):
     assert kw.get("fuzzy", FuzzyParams()) == FuzzyParams()
 
 
+def test_mpc_defaults_lie_inside_the_bounds_and_round_trip():
+    from hexmca.mca.mpc import MPCParams
+
+    values = default_values("mpc")
+    for b in space("mpc"):
+        assert b.low < b.high and b.low <= values[b.path] <= b.high, b.path
+    assert to_kwargs("mpc", values) == {"mpc_params": MPCParams()}
+
+
 def test_bounds_keep_tilt_within_perception_and_refuse_values_outside():
     bounds = {b.path: b for b in space("classical")}
     assert bounds["classical.tilt.rate_limit"].high == TiltParams().rate_limit == math.radians(3.0)
@@ -415,3 +424,39 @@ def test_table_shows_the_other_channels_where_the_metrics_have_them():
     rows = {line[:20].strip(): line[20:].split() for line in six.splitlines()[2:]}
     assert rows["RMSE SSF y"] == ["0.2500", "0.2000"] and rows["CC SAV yaw"] == ["0.7000", "0.8000"]
     assert "CC SSF y" not in rows and "RMSE SAV roll" not in rows
+
+
+def test_mpc_study_tunes_its_weights_and_best_toml_reproduces_each_trial(tmp_path, six_piece):
+    """hexmca tune --mca mpc: the trials vary the MPC's weights within their
+    bounds (w_sf fixed), and each trial's parameter file (best.toml for the
+    chosen one) rebuilds an MPC whose run, without OSQP's time limit as the
+    trials ran, gives the trial's costs to 1e-12; the file keeps the base's
+    time limit for live use."""
+    import optuna
+
+    from hexmca import params_file
+    from hexmca.mca import build, simulate
+    from hexmca.mca.mpc import MPCParams
+    from hexmca.metrics import score
+    from hexmca.tune import report
+
+    sc, _ = six_piece
+    short = Scenario(sc.t[:501], sc.accel[:501], sc.omega[:501], "six5")
+    write_scenario(tmp_path / "six5.csv", short)
+    assert main(["tune", "--mca", "mpc", "--trials", "2", "--scenario", str(tmp_path / "six5.csv"), "--out",
+                 str(tmp_path), "--seed", "3", "--no-table"]) == 0
+    study = optuna.load_study(study_name="hexmca-mpc", storage=f"sqlite:///{tmp_path / 'study.db'}")
+    trials = report.completed(study)
+    assert len(trials) == 2 and trials[0].params != trials[1].params
+    assert all("mpc.w_sf" not in t.params for t in trials)
+    _, _, chosen = report.front(study)
+    for t in trials:
+        f = tmp_path / "best.toml" if t.number == chosen.number else \
+            report.write_best_toml(tmp_path / f"trial{t.number}.toml", "mpc", t, None, "s", "m")
+        loaded = params_file.load(f)
+        mp = loaded["mpc_params"]
+        assert mp.time_limit == MPCParams().time_limit
+        assert mp.w_av == pytest.approx(t.params["mpc.w_av"], rel=1e-15)
+        full = score(simulate(build("mpc", mpc_params=mp.replace(time_limit=None)), short))["full"]
+        assert full["sf_x_rmse"] == pytest.approx(t.values[0], rel=1e-12, abs=0), t.number
+        assert full["av_y_rmse"] == pytest.approx(t.values[1], rel=1e-12, abs=0), t.number

@@ -10,7 +10,8 @@ import re
 import time
 from pathlib import Path
 
-from hexmca.mca import DEFAULT_DT, MCA_NAMES
+from hexmca.mca import DEFAULT_DT
+from hexmca.tune.space import TUNABLE
 
 
 def add_parser(subparsers) -> None:
@@ -19,7 +20,7 @@ def add_parser(subparsers) -> None:
     from hexmca.tune.runner import SAMPLERS
 
     st = subparsers.add_parser("tune", help="tune an MCA with optuna (two costs, hard limits); resumable")
-    st.add_argument("--mca", choices=MCA_NAMES, default=None, help="the MCA to tune (required unless --bench)")
+    st.add_argument("--mca", choices=TUNABLE, default=None, help="the MCA to tune (required unless --bench)")
     st.add_argument("--scenario", action="append", default=None, metavar="CSV",
                     help="tuning scenario (repeat for several: the costs are their mean; default: shipped drive)")
     st.add_argument("--holdout", action="append", default=[], metavar="CSV",
@@ -104,7 +105,7 @@ def _main(args) -> int:
         print(format_bench(tune_bench(log=log_stderr)))
         return 0
     if args.mca is None:
-        raise UsageError("tune: --mca is required (one of " + ", ".join(MCA_NAMES) + ")")
+        raise UsageError("tune: --mca is required (one of " + ", ".join(TUNABLE) + ")")
     if args.margin is not None and not 0 <= args.margin < 1:
         raise UsageError(f"--margin must be in [0, 1), got {args.margin}")
     if args.dask and args.workers > 1:
@@ -145,7 +146,7 @@ def run_tune(mca, tuning, held, geometry, base, out, storage, study_name, trials
         raise UsageError(f"--storage {storage}: {type(exc).__name__}: {exc}") from None
     before = report.finished(study)
     vest = (base.get("otolith_params"), base.get("canal_params"))     # None: the per-axis defaults
-    fixed = {k: v for k, v in base.items() if k in ("params", "fuzzy")}     # the fields not tuned
+    fixed = {k: v for k, v in base.items() if k in ("params", "fuzzy", "mpc_params")}     # the fields not tuned
     task_args = (tuning, geometry, *vest, WORKSPACE_MARGIN if margin is None else margin, fixed)
     where = f"Dask cluster {dask}" if dask else (f"{workers} local processes" if workers > 1 else "this process")
     log_stderr(f"tune {mca}: study {study_name!r} in {storage} ({before} trials so far); adding {trials} on "

@@ -148,6 +148,18 @@ def constraint_values(metrics: list[dict], geometry, margin: float = WORKSPACE_M
     return out
 
 
+def run_mpc(scenario, mpc_params, geometry, otolith_params=None, canal_params=None, base: dict | None = None):
+    """The MPC of a trial on ``scenario``, without OSQP's time limit (a trial's
+    score is then its parameters', not the machine's load), the classical
+    record (scale factors, tilt limits) from ``base``."""
+    from hexmca.mca import build
+    from hexmca.mca.simulate import simulate
+
+    diagram = build("mpc", params=(base or {}).get("params"), mpc_params=mpc_params.replace(time_limit=None),
+                    geometry=geometry, otolith_params=otolith_params, canal_params=canal_params, dt=scenario.dt)
+    return simulate(diagram, scenario)
+
+
 def evaluate(task: tuple) -> dict:
     """One trial: ``(mca, values, scenarios, geometry, otolith_params,
     canal_params, margin[, base])`` -> ``{"costs", "constraints", "summary",
@@ -156,13 +168,17 @@ def evaluate(task: tuple) -> dict:
     fields that are not tuned."""
     mca, values, scenarios, geometry, otolith_params, canal_params, margin, *rest = task
     t0 = time.perf_counter()
-    kwargs = to_kwargs(mca, values, rest[0] if rest else None)
-    tp = template(mca, geometry, otolith_params, canal_params, scenarios[0].dt)
-    vest = tp.vestibular
-    # scored against the run's own vestibular models (result.vestibular), as hexmca compare scores a run
-    metrics = [score(tp.run(sc, kwargs["params"], kwargs.get("fuzzy"))) for sc in scenarios]
-    margins = None if mca == "classical" else \
-        channel_margins(kwargs["params"], kwargs["fuzzy"], vest, scenarios[0].dt)
+    base = rest[0] if rest else None
+    kwargs = to_kwargs(mca, values, base)
+    if mca == "mpc":
+        metrics, margins = [score(run_mpc(sc, kwargs["mpc_params"], geometry, otolith_params, canal_params, base))
+                            for sc in scenarios], None
+    else:
+        tp = template(mca, geometry, otolith_params, canal_params, scenarios[0].dt)
+        # scored against the run's own vestibular models (result.vestibular), as hexmca compare scores a run
+        metrics = [score(tp.run(sc, kwargs["params"], kwargs.get("fuzzy"))) for sc in scenarios]
+        margins = None if mca == "classical" else \
+            channel_margins(kwargs["params"], kwargs["fuzzy"], tp.vestibular, scenarios[0].dt)
     costs = {"sf": float(np.mean([m["full"]["sf_x_rmse"] for m in metrics])),
              "av": float(np.mean([m["full"]["av_y_rmse"] for m in metrics]))}
     summary = {f"{sec}.{key}": float(np.mean([m[sec][key] for m in metrics])) for sec, key in SUMMARY}

@@ -142,14 +142,16 @@ def write_best_toml(path: Path, mca: str, trial, base: dict | None, study_name: 
     from hexmca import params_file
 
     objs = best_kwargs(mca, trial, base)
-    for kw in ("otolith_params", "canal_params"):
-        if base and kw in base:
+    for kw in ("otolith_params", "canal_params", "params"):
+        if base and kw in base and kw not in objs:
             objs[kw] = base[kw]
     header = (f"hexmca tune: {mca}, trial {trial.number} of study {study_name!r} ({storage})\n"
               f"costs: sf {trial.values[0]:.6g} m/s^2, av {trial.values[1]:.6g} rad/s "
               "(mean RMSE over the tuning scenarios)\n"
-              f"[classical] applies to every channel ({', '.join(TUNED_CHANNELS)}), as in the trials; "
-              "yaw reads its own washout, yaw_hp")
+              + ("[mpc] is the tuned record (the trials ran without OSQP's time limit, the [mpc] time_limit "
+                 "below applies when it is used)" if mca == "mpc" else
+                 f"[classical] applies to every channel ({', '.join(TUNED_CHANNELS)}), as in the trials; "
+                 "yaw reads its own washout, yaw_hp"))
     return params_file.dump(path, objs, header=header)
 
 
@@ -171,6 +173,8 @@ def evaluate_table(mca: str, kwargs: dict, scenarios: dict, geometry, base: dict
     ``params`` and ``fuzzy`` (:func:`best_kwargs`)."""
     from hexmca.metrics import score
     from hexmca.sweep import run
+    from hexmca.tune.objective import run_mpc
+    from hexmca.tune.space import to_kwargs
 
     base = dict(base or {})
     vest = {kw: base[kw] for kw in ("otolith_params", "canal_params") if kw in base}
@@ -180,6 +184,13 @@ def evaluate_table(mca: str, kwargs: dict, scenarios: dict, geometry, base: dict
         out[role] = {}
         for sc in scs:
             row = {}
+            if mca == "mpc":        # as the trials ran it: without OSQP's time limit
+                for label, mp in (("defaults", to_kwargs(mca, {}, base)["mpc_params"]),
+                                  ("tuned", kwargs["mpc_params"])):
+                    row[label] = score(run_mpc(sc, mp, geometry, vest.get("otolith_params"),
+                                               vest.get("canal_params"), base))
+                out[role][sc.name] = row
+                continue
             for label, kw in (("defaults", default_kw), ("tuned", kwargs)):
                 res = run(mca, sc, geometry=geometry, **vest, **kw)
                 row[label] = score(res)

@@ -28,6 +28,12 @@ given per channel must be one record for all six
 (:func:`base_classical`). The ``fuzzy.*`` values make one ``FuzzyParams``,
 which the adaptive MCAs apply to every channel. The costs are those of surge
 and pitch (:mod:`hexmca.tune.objective`); the constraints see all six.
+
+The MPC (``mpc``) tunes its cost weights, its forecast and its perception
+row (``mpc.*``, :class:`hexmca.mca.mpc.MPCParams`); ``w_sf`` stays 1: only
+the weights' ratios shape the plan, so it sets the scale the others are
+measured in. Its ``[classical]`` record (scale factors, tilt limits) is the
+base's, not tuned.
 """
 from __future__ import annotations
 
@@ -36,7 +42,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from hexmca.mca import MCA_NAMES, classical_params
+from hexmca.mca import classical_params
+from hexmca.mca.mpc import MPCParams
 from hexmca.parameters import ClassicalParams, FuzzyParams, TiltParams
 from hexmca.signals import SIX_AXES
 
@@ -99,11 +106,31 @@ FUZZY_BOUNDS = (
           "normalised error below which A3 is 0 (below error_full_scale's lowest bound)"),
 )
 
+MPC_BOUNDS = (
+    Bound("mpc.w_av", 3.0, 300.0, True,
+          "weight of the sensed rate error against the specific force's (w_sf = 1): a decade either "
+          "side of the default 30"),
+    Bound("mpc.r_acc", 1e-4, 1e-2, True, "penalty on the translational accelerations: a decade around 1e-3"),
+    Bound("mpc.r_alpha", 1e-3, 1e-1, True, "penalty on the angular accelerations: a decade around 1e-2"),
+    Bound("mpc.w_pos", 0.005, 0.5, True, "washout of the translational positions: a decade around 0.05"),
+    Bound("mpc.w_vel", 0.005, 0.5, True, "washout of the translational velocities"),
+    Bound("mpc.w_angle", 0.005, 0.5, True, "washout of the roll and pitch angles"),
+    Bound("mpc.w_yaw", 0.005, 0.5, True, "washout of the yaw angle"),
+    Bound("mpc.forecast_tau", 0.3, 3.0, True,
+          "decay of the causal forecast, s: from a short look ahead to nearly held over the 2 s horizon"),
+    Bound("mpc.perception", 0.5, 0.95, False,
+          "the sensed roll- and pitch-rate error kept within this fraction of the canal threshold"),
+)
+
 SPACES = {"classical": CLASSICAL_BOUNDS,
           "adaptive_cartesian": CLASSICAL_BOUNDS + FUZZY_BOUNDS,
-          "adaptive_joint": CLASSICAL_BOUNDS + FUZZY_BOUNDS}
+          "adaptive_joint": CLASSICAL_BOUNDS + FUZZY_BOUNDS,
+          "mpc": MPC_BOUNDS}
+TUNABLE = tuple(SPACES)
+"""The MCAs ``hexmca tune`` tunes."""
 
-_CLASSES = {"classical": (ClassicalParams, "params"), "fuzzy": (FuzzyParams, "fuzzy")}
+_CLASSES = {"classical": (ClassicalParams, "params"), "fuzzy": (FuzzyParams, "fuzzy"),
+            "mpc": (MPCParams, "mpc_params")}
 
 TUNED_CHANNELS = SIX_AXES
 """The channels the tuned ``ClassicalParams`` record is applied to: all six,
@@ -135,13 +162,13 @@ def _base_object(kw: str, base: dict):
     """The object a trial starts from for ``kw`` ("params", "fuzzy"): base's, or the defaults."""
     if kw == "params":
         return base_classical(base.get("params"))
-    return base.get(kw) or FuzzyParams()
+    return base.get(kw) or _CLASSES[{"fuzzy": "fuzzy", "mpc_params": "mpc"}[kw]][0]()
 
 
 def space(mca: str) -> tuple[Bound, ...]:
     """The bounds of MCA ``mca``'s tunable parameters."""
     if mca not in SPACES:
-        raise ValueError(f"unknown MCA {mca!r}; choose one of {', '.join(MCA_NAMES)}")
+        raise ValueError(f"unknown MCA {mca!r}; choose one of {', '.join(TUNABLE)}")
     return SPACES[mca]
 
 
