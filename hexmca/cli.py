@@ -166,7 +166,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"run only these tests (of {', '.join(OMCT_TESTS)}; default: all ten)")
     so.add_argument("--out", default="results", help="output directory (default: results)")
     so.add_argument("--frequency", action="extend", nargs="+", type=_positive, metavar="RAD_S",
-                    help="run only these frequencies (rad/s; default: the twelve of the OMCT, 0.1 to 25 rad/s)")
+                    help="run only these frequencies (rad/s, 0.01 to 78.5 at dt = 0.01 s; default: the twelve of "
+                         "the OMCT, 0.1 to 15.8 rad/s)")
     so.add_argument("--amplitude-sf", type=_positive, default=1.0,
                     help="specific-force amplitude of the surge, sway, heave, surge->pitch and sway->roll tests "
                          "(m/s^2, default 1)")
@@ -239,7 +240,8 @@ def _bode(args) -> int:
 
 
 def _omct(args) -> int:
-    from hexmca.omct import SPECS, TESTS, omct, write_omct
+    from hexmca.mca import DEFAULT_DT
+    from hexmca.omct import SPECS, TESTS, check_frequencies, omct, write_omct
 
     amps = {}
     for test, spec in SPECS.items():
@@ -247,6 +249,11 @@ def _omct(args) -> int:
             math.radians(args.amplitude_angle_deg if spec.drive == "angle" else args.amplitude_rate_deg)
     tests = tuple(dict.fromkeys(args.test)) if args.test else TESTS
     kw = file_kwargs(args)
+    if args.frequency:
+        try:
+            check_frequencies(args.frequency, DEFAULT_DT)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
     for mca in dict.fromkeys(args.mca or ["classical"]):
         print(f"OMCT of the {mca} MCA (gain; phase in aerospace axes, deg; at the driver's head)",
               file=sys.stderr, flush=True)

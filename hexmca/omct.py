@@ -64,7 +64,7 @@ against the input's. Runs go through the compiled diagram, safety
 stage included: the nonlinear MCA with its limiters, at an amplitude that
 keeps it in range (:data:`DEFAULT_AMPLITUDES`); a run in which the safety
 stage limited the commands is marked (``safety_acted``). A test whose channels the
-diagram does not cue (the MPC cues x and pitch only) is reported as not
+diagram does not cue (one built on fewer channels) is reported as not
 applicable: its points carry ``applicable=False`` and NaN values.
 """
 from __future__ import annotations
@@ -78,6 +78,8 @@ from hexmca.conventions import G
 from hexmca.signals import TILT, names
 
 OMCT_FREQUENCIES = 10.0 ** (-1.0 + 0.2 * np.arange(12))
+FREQUENCY_MIN = 0.01
+"""rad/s: the lowest frequency :func:`omct` runs (a run is at least five periods, 52 min at 0.01 rad/s)."""
 
 
 @dataclass(frozen=True)
@@ -271,6 +273,16 @@ def run_test(engine, test: str, omega: float, amplitude: float, head_height: flo
     return Measurement(*gain_phase(c_out, fourier_coefficient(ref[sl], t[sl], omega)), acted)
 
 
+def check_frequencies(frequencies, dt: float) -> None:
+    """``ValueError`` naming a frequency outside [:data:`FREQUENCY_MIN`,
+    pi / (4 dt)] rad/s (at the least four samples per period)."""
+    top = math.pi / (4 * dt)
+    for w in np.atleast_1d(np.asarray(frequencies, dtype=float)):
+        if not (math.isfinite(w) and FREQUENCY_MIN <= w <= top):
+            raise ValueError(f"OMCT frequency {float(w):g} rad/s is outside [{FREQUENCY_MIN}, {top:.4g}] rad/s "
+                             f"(at the least 4 samples per period at dt = {dt} s)")
+
+
 def omct(mca: str = "classical", frequencies=OMCT_FREQUENCIES, amplitudes: dict | None = None,
          head_height: float | None = None, dt: float | None = None, log=None, tests=TESTS,
          **mca_kwargs) -> list[OMCTPoint]:
@@ -283,6 +295,7 @@ def omct(mca: str = "classical", frequencies=OMCT_FREQUENCIES, amplitudes: dict 
 
     for test in tests:
         _spec(test)
+    check_frequencies(frequencies, DEFAULT_DT if dt is None else dt)
     amplitudes = {**DEFAULT_AMPLITUDES, **(amplitudes or {})}
     for test in tests:
         a = amplitudes[test]

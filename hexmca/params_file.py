@@ -108,9 +108,9 @@ FIELD_DOCS: dict[tuple[str, str], tuple[str, str]] = {
     ("MPCParams", "step"): ("s", "MPC step (the horizon is horizon * step)"),
     ("MPCParams", "move_blocks"): ("", "MPC steps each input is held over (move blocking); sums to horizon"),
     ("MPCParams", "w_sf"): ("(m/s^2)^-2", "weight of the sensed specific-force error along x, per second "
-                                          "(other axes: by the ratio of their thresholds)"),
+                                          "(other axes: by the squared ratio of the thresholds)"),
     ("MPCParams", "w_av"): ("(rad/s)^-2", "weight of the sensed pitch-rate error, per second "
-                                          "(other axes: by the ratio of their thresholds)"),
+                                          "(other axes: by the squared ratio of the thresholds)"),
     ("MPCParams", "r_acc"): ("(m/s^2)^-2", "penalty on each translational acceleration"),
     ("MPCParams", "r_alpha"): ("(rad/s^2)^-2", "penalty on each angular acceleration"),
     ("MPCParams", "rd_acc"): ("(m/s^3)^-2", "penalty on the translational accelerations' rates of change"),

@@ -129,9 +129,9 @@ def test_raw_output_within_the_joint_space_limits():
     """Driven hard (no scaling, 1 g steps and a pitch-rate sine) the MPC's own
     pose stays within every leg and passive-joint limit of the platform, checked
     by the IK and finite differences (metrics.workspace), while using most of
-    the joint workspace. Without the perception row: under this demand it
-    cannot hold, and its slack (shared with the joint-space rows of its block)
-    and OSQP's iteration limit then let the plan leave the limits
+    the joint workspace. Without the perception row: with it, under this
+    demand OSQP stops converging (iteration limit, or the slack-relaxed QP
+    reported infeasible) and the fallback plan leaves the limits
     (docs/mpc.md); the commands are kept within them by the safety stage
     (next test)."""
     f = lambda t: np.where((t % 2.0) < 1.0, 9.0, -9.0) * (t >= 0.1)  # noqa: E731

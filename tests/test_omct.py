@@ -227,3 +227,13 @@ def test_frequency_option_runs_only_those(tmp_path, capsys):
                          skip_header=CSV_HEADER.count("\n"))
     assert sorted(np.atleast_1d(data["omega_rad_s"]).tolist()) == [0.5, 2.0]
     assert "yaw                  0.500" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("freq", ["1e-9", "1000"])
+def test_a_frequency_outside_the_range_is_one_error_line(freq, capsys):
+    """Below 0.01 rad/s (a run of days) or above four samples per period: one line, exit 2."""
+    from hexmca.cli import main
+
+    assert main(["omct", "--test", "yaw", "--frequency", freq]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("hexmca: error: OMCT frequency") and "outside [0.01, 78.54]" in err[0]

@@ -460,3 +460,18 @@ def test_mpc_study_tunes_its_weights_and_best_toml_reproduces_each_trial(tmp_pat
         full = score(simulate(build("mpc", mpc_params=mp.replace(time_limit=None)), short))["full"]
         assert full["sf_x_rmse"] == pytest.approx(t.values[0], rel=1e-12, abs=0), t.number
         assert full["av_y_rmse"] == pytest.approx(t.values[1], rel=1e-12, abs=0), t.number
+
+
+def test_mpc_base_with_unset_fields_starts_at_the_bounds_middle():
+    """A base [mpc] with forecast_tau and perception "none" (None): the first
+    trial starts them at their bounds' middle (geometric for a log scale), the
+    other fields at the base's; w_yaw, which the costs do not see, is not tuned."""
+    from hexmca.mca.mpc import MPCParams
+
+    base = {"mpc_params": MPCParams(forecast_tau=None, perception=None, w_av=12.0)}
+    values = default_values("mpc", base)
+    b = {x.path: x for x in space("mpc")}
+    assert values["mpc.forecast_tau"] == pytest.approx(math.sqrt(0.3 * 3.0))
+    assert values["mpc.perception"] == pytest.approx(0.5 * (0.5 + 0.95))
+    assert values["mpc.w_av"] == 12.0 and "mpc.w_yaw" not in b
+    assert to_kwargs("mpc", values, base)["mpc_params"].forecast_tau == pytest.approx(math.sqrt(0.9))

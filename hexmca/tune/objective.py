@@ -1,9 +1,10 @@
 """The tuning objective: two costs and the hard constraints of one parameter set.
 
-Every trial runs the MCA on all six channels (:class:`hexmca.tune.reparam.
-Template`) with one tuned washout and tilt record on every channel, as
-``best.toml``'s ``[classical]`` table applies it (:mod:`hexmca.tune.space`;
-yaw keeps its own ``yaw_hp``). Costs (lower is better), each the
+Every trial runs the MCA on all six channels: the paper's three through a
+:class:`hexmca.tune.reparam.Template` with one tuned washout and tilt record
+on every channel, as ``best.toml``'s ``[classical]`` table applies it
+(:mod:`hexmca.tune.space`; yaw keeps its own ``yaw_hp``); the MPC built
+with the trial's ``MPCParams`` (:func:`run_mpc`). Costs (lower is better), each the
 mean over the tuning scenarios of :func:`hexmca.metrics.score`'s whole-run
 entries (against the run's own per-axis thresholds), are those of the
 longitudinal channels, the paper's Table III:

@@ -142,8 +142,8 @@ def write_best_toml(path: Path, mca: str, trial, base: dict | None, study_name: 
     from hexmca import params_file
 
     objs = best_kwargs(mca, trial, base)
-    for kw in ("otolith_params", "canal_params", "params"):
-        if base and kw in base and kw not in objs:
+    for kw in ("otolith_params", "canal_params", "params", "fuzzy", "mpc_params"):
+        if base and kw in base and kw not in objs:       # the base's other tables, as given
             objs[kw] = base[kw]
     header = (f"hexmca tune: {mca}, trial {trial.number} of study {study_name!r} ({storage})\n"
               f"costs: sf {trial.values[0]:.6g} m/s^2, av {trial.values[1]:.6g} rad/s "

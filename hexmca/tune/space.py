@@ -32,8 +32,11 @@ and pitch (:mod:`hexmca.tune.objective`); the constraints see all six.
 The MPC (``mpc``) tunes its cost weights, its forecast and its perception
 row (``mpc.*``, :class:`hexmca.mca.mpc.MPCParams`); ``w_sf`` stays 1: only
 the weights' ratios shape the plan, so it sets the scale the others are
-measured in. Its ``[classical]`` record (scale factors, tilt limits) is the
-base's, not tuned.
+measured in; ``w_yaw`` stays the base's: the costs do not see yaw, so a
+tuned yaw washout would only trade yaw for them. Its ``[classical]`` record
+(scale factors, tilt limits) is the base's, not tuned. A base field that is
+None (``forecast_tau``, ``perception``: "none" in a parameter file) has no
+value to start from: the first trial takes its bound's middle instead.
 """
 from __future__ import annotations
 
@@ -115,7 +118,6 @@ MPC_BOUNDS = (
     Bound("mpc.w_pos", 0.005, 0.5, True, "washout of the translational positions: a decade around 0.05"),
     Bound("mpc.w_vel", 0.005, 0.5, True, "washout of the translational velocities"),
     Bound("mpc.w_angle", 0.005, 0.5, True, "washout of the roll and pitch angles"),
-    Bound("mpc.w_yaw", 0.005, 0.5, True, "washout of the yaw angle"),
     Bound("mpc.forecast_tau", 0.3, 3.0, True,
           "decay of the causal forecast, s: from a short look ahead to nearly held over the 2 s horizon"),
     Bound("mpc.perception", 0.5, 0.95, False,
@@ -159,7 +161,7 @@ def base_classical(params) -> ClassicalParams:
 
 
 def _base_object(kw: str, base: dict):
-    """The object a trial starts from for ``kw`` ("params", "fuzzy"): base's, or the defaults."""
+    """The object a trial starts from for ``kw`` ("params", "fuzzy", "mpc_params"): base's, or the defaults."""
     if kw == "params":
         return base_classical(base.get("params"))
     return base.get(kw) or _CLASSES[{"fuzzy": "fuzzy", "mpc_params": "mpc"}[kw]][0]()
@@ -192,7 +194,10 @@ def default_values(mca: str, base: dict | None = None) -> dict:
     out = {}
     for b in space(mca):
         kw = _CLASSES[b.section][1]
-        out[b.path] = float(_get(_base_object(kw, base), b.path.split(".", 1)[1]))
+        v = _get(_base_object(kw, base), b.path.split(".", 1)[1])
+        # a field the base leaves unset (None) starts at its bound's middle (geometric on a log scale)
+        out[b.path] = float(v) if v is not None else \
+            (math.sqrt(b.low * b.high) if b.log else 0.5 * (b.low + b.high))
     return out
 
 
