@@ -88,10 +88,13 @@ def test_perception_rows_have_their_own_slack():
         assert np.all(perception[..., ctrl.nU + m + j] != 0) and not np.any(perception[..., ctrl.nU + j])
 
 
-def test_prediction_matches_a_forward_simulation():
+@pytest.mark.parametrize("channels", [LONGITUDINAL, SIX_AXES])
+def test_prediction_matches_a_forward_simulation(channels):
     """The condensed prediction x_k = Sx x0 + Su U against python-control's own
     ZOH sampling of the model, simulated stage by stage with the blocked inputs."""
-    ctrl = MPCController(MPCParams(time_limit=None))
+    from hexmca.mca.mpc import cues_of
+
+    ctrl = MPCController(MPCParams(time_limit=None), cues=cues_of(channels))
     rng = np.random.default_rng(1)
     x0 = rng.normal(size=ctrl.nx) * 0.1
     u_blocks = rng.normal(size=(ctrl.m, ctrl.nd))
@@ -206,14 +209,17 @@ def test_non_finite_input_is_not_a_solve():
     assert np.all(np.isfinite(x2))
 
 
-def test_constraint_rows_fit_the_fixed_sparsity_pattern():
+@pytest.mark.parametrize("channels", [LONGITUDINAL, SIX_AXES])
+def test_constraint_rows_fit_the_fixed_sparsity_pattern(channels):
     """Every entry the constraint rows can take lies in the pattern OSQP was set up with."""
-    ctrl = MPCController(MPCParams(time_limit=None))
+    from hexmca.mca.mpc import cues_of
+
+    ctrl = MPCController(MPCParams(time_limit=None), cues=cues_of(channels))
     rng = np.random.default_rng(2)
     x0 = rng.normal(size=ctrl.nx) * 0.05
     lin = ctrl.n + 1
     lin_poses = np.column_stack([rng.normal(size=(lin, ctrl.nd)) * 0.05, rng.normal(size=(lin, ctrl.nd)) * 0.1])
-    a, lo, hi, changed = ctrl.constraints(x0, lin_poses, rng.normal(size=(ctrl.n, 2)) * 0.1)
+    a, lo, hi, changed = ctrl.constraints(x0, lin_poses, rng.normal(size=(ctrl.n, len(channels))) * 0.1)
     assert changed
     mask = np.zeros_like(a, dtype=bool)
     mask[ctrl._rows, ctrl._cols] = True
@@ -276,14 +282,18 @@ def test_parameter_file_mpc_errors_name_the_key(text, fragment):
     assert fragment in str(exc.value) and str(exc.value).startswith("p.toml: ")
 
 
-def test_references_are_the_reference_models_stage_by_stage():
+@pytest.mark.parametrize("channels", [LONGITUDINAL, SIX_AXES])
+def test_references_are_the_reference_models_stage_by_stage(channels):
     """The precomputed reference maps against stepping the sampled reference
     models: held input, and one input per stage (the preview and the forecast)."""
-    ctrl = MPCController(MPCParams(time_limit=None))
+    from hexmca.mca.mpc import cues_of
+
+    ctrl = MPCController(MPCParams(time_limit=None), cues=cues_of(channels))
     rng = np.random.default_rng(3)
     s0 = rng.normal(size=ctrl.ref[0].shape[0])
     _, _, c, d = ctrl.ref
-    for r_in in (rng.normal(size=2), rng.normal(size=(ctrl.n + 1, 2))):
+    k = len(channels)
+    for r_in in (rng.normal(size=k), rng.normal(size=(ctrl.n + 1, k))):
         s, want = s0.copy(), []
         for k in range(ctrl.n + 1):
             rk = r_in if r_in.ndim == 1 else r_in[k]
@@ -395,3 +405,33 @@ def test_one_parameter_file_serves_every_mca(tmp_path):
     assert "mpc_params" in kw
     for name in ("classical", "adaptive_cartesian", "adaptive_joint", "mpc"):
         assert build(name, **kw).ninputs > 0
+
+
+def test_sensed_errors_weigh_in_units_of_their_thresholds():
+    """Six axes: heave's weight is w_sf (0.17 / 0.28)^2, yaw's w_av (3 / 2.6)^2,
+    sway and roll as surge and pitch; a per-axis record whose surge threshold
+    is doubled keeps surge's weight and quadruples sway's and heave's."""
+    from hexmca.mca.mpc import cues_of
+
+    p = MPCParams(time_limit=None)
+    ctrl = MPCController(p, cues=cues_of(SIX_AXES))
+    np.testing.assert_allclose(ctrl._w_sensed, [p.w_sf, p.w_sf, p.w_sf * (0.17 / 0.28) ** 2,
+                                                p.w_av, p.w_av, p.w_av * (3.0 / 2.6) ** 2], rtol=1e-12)
+    wide = {a: OtolithParams(threshold=0.34) if a == "x" else OtolithParams() for a in "xyz"}
+    other = MPCController(p, otolith_p=wide, cues=cues_of(SIX_AXES))
+    np.testing.assert_allclose(other._w_sensed[:3], ctrl._w_sensed[:3] * [1.0, 4.0, 4.0], rtol=1e-12)
+
+
+def test_a_plan_beyond_a_joint_space_limit_is_refused():
+    """max_violation: a solution whose plan is beyond a joint-space row's bound
+    by more than it is refused and the fallback applies. With the default (the
+    whole limit) a 4 m/s^2 surge step is planned every step; with 1e-9 most
+    plans (within OSQP's tolerance of their active rows, not exactly on them)
+    are refused."""
+    f = lambda t: np.where(t >= 0.1, 4.0, 0.0)  # noqa: E731
+    sc = _scenario(f, seconds=1.0)
+    params = ClassicalParams(scale_translational=1.0)
+    ok = simulate(mpc(params, MPCParams(time_limit=None)), sc)
+    strict = simulate(mpc(params, MPCParams(time_limit=None, max_violation=1e-9)), sc)
+    assert ok["mpc_fallback"].sum() == 0
+    assert strict["mpc_fallback"].mean() > 0.5

@@ -267,9 +267,12 @@ def _ss(tf):
     return np.asarray(s.A), np.asarray(s.B), np.asarray(s.C), np.asarray(s.D)
 
 
-def _of(params, axis):
-    """``params``' record for ``axis``: one record for every axis, or a mapping axis -> record."""
-    return params[axis] if isinstance(params, Mapping) else params
+def _of(params, axis, default=None):
+    """``params``' record for ``axis``: one record for every axis, or a mapping
+    axis -> record (``default`` for an axis it does not hold, if given)."""
+    if not isinstance(params, Mapping):
+        return params
+    return params[axis] if default is None or axis in params else default
 
 
 @dataclass
@@ -383,9 +386,9 @@ class MPCController:
         a mapping axis -> record (the scale factors are not used here: the
         inputs come scaled). Per axis, the perception thresholds are the
         records' ``threshold_of(axis)``; the sensed-error weights ``w_sf`` and
-        ``w_av`` are those of the axis whose threshold is the record's
-        ``threshold`` (x, pitch), and an axis with another threshold weighs
-        its error by the square of their ratio (every error in units of its threshold)."""
+        ``w_av`` are surge's and pitch's, and every other axis weighs its
+        error by the square of the ratio of surge's (pitch's) threshold to
+        its own (every error in units of its threshold)."""
         self.p, self.cues = p, cues
         self.geometry = geometry or default_geometry()
         src = {t: ax for ax, t, _ in cues.otolith if t is not None}       # tilt axis -> the channel tilting it
@@ -397,10 +400,11 @@ class MPCController:
         self.tilt = [_of(classical, src[t]).tilt for t in cues.tilt]
         self.canal_threshold = np.array([_of(canal_p, ax).threshold_of(ax) for ax in cues.canal])
         self.otolith_threshold = np.array([_of(otolith_p, ax).threshold_of(ax) for ax, _, _ in cues.otolith])
-        self._w_sensed = np.array([p.w_sf * (_of(otolith_p, ax).threshold / _of(otolith_p, ax).threshold_of(ax)) ** 2
-                                   for ax, _, _ in cues.otolith] +
-                                  [p.w_av * (_of(canal_p, ax).threshold / _of(canal_p, ax).threshold_of(ax)) ** 2
-                                   for ax in cues.canal])
+        # every sensed error in units of its own threshold: w_sf is surge's weight, w_av pitch's
+        thr_x = _of(otolith_p, "x", OtolithParams()).threshold_of("x")
+        thr_pitch = _of(canal_p, "pitch", CanalParams()).threshold_of("pitch")
+        self._w_sensed = np.concatenate([p.w_sf * (thr_x / self.otolith_threshold) ** 2,
+                                         p.w_av * (thr_pitch / self.canal_threshold) ** 2])
         self.index = np.array([AXES.index(d) for d in cues.dofs])
         nd, nx, n = len(cues.dofs), self.model.nx, p.horizon
         self.nd, self.nx, self.n = nd, nx, n
