@@ -96,6 +96,11 @@ SLACK_QUADRATIC = 10.0
 # _build_cost): OSQP's tolerances are relative to the cost's size, and unscaled the
 # input directions that matter little to the cost stay inaccurate
 COST_SCALE = 100.0
+# OSQP settings other than its defaults (docs/mpc.md, "Speed"): no Ruiz scaling (the rows are
+# normalised by their limits already; scaling costs as much as the factorisation at every new
+# matrix and leaves ADMM slower here), the termination checked every 5 iterations instead of 25
+# (a warm start is often converged after 5), rho adapted every 10 iterations instead of 50
+OSQP_SETTINGS = {"scaling": 0, "check_termination": 5, "adaptive_rho_interval": 10}
 
 
 @dataclass(frozen=True)
@@ -750,7 +755,7 @@ class MPCController:
     def _setup(self, q, a, lo, hi):
         self.solver = osqp.OSQP()
         settings = dict(verbose=False, warm_starting=True, polishing=False, max_iter=self.p.max_iter,
-                        eps_abs=self.p.eps, eps_rel=self.p.eps)
+                        eps_abs=self.p.eps, eps_rel=self.p.eps, **OSQP_SETTINGS)
         if self.p.time_limit is not None:
             settings["time_limit"] = self.p.time_limit
         self.solver.setup(self.P, q, self.matrix(a), lo, hi, **settings)
