@@ -126,7 +126,7 @@ FIELD_DOCS: dict[tuple[str, str], tuple[str, str]] = {
     ("MPCParams", "accept_residual"): ("", "largest primal residual of an early-stopped iterate still used"),
     ("MPCParams", "max_violation"): ("", "a plan beyond a joint-space limit by more than this fraction is refused"),
     ("MPCParams", "relinearise"): ("m or rad", "plan's distance from its linearisation poses that "
-                                              "triggers one more solve"),
+                                              "triggers one more solve (\"none\": never)"),
     ("MPCParams", "matrix_tol"): ("", "relative change of the rows' gradients below which OSQP keeps "
                                       "its matrix"),
     ("MPCParams", "perception"): ("", "sensed pitch-rate error kept within this fraction of the canal "

@@ -125,6 +125,20 @@ def test_step_in_specific_force_gives_forward_surge_and_nose_up_tilt():
     assert res["sf_x_platform"][20:].min() > 0
 
 
+def test_relinearised_solve_only_when_asked_for():
+    """relinearise None (default): one QP per control step; a small distance: a
+    second QP, its rows linearised along the first plan, where the plan moved."""
+    scenario = _scenario(lambda t: np.where(t >= 0.1, 1.0, 0.0), seconds=1.0)
+    counts = []
+    for relin in (None, 1e-4):
+        diagram = mpc(mpc_params=MPCParams(time_limit=None, relinearise=relin))
+        ctrl = next(b for b in diagram.syslist if b.name == "mpc").impl.c
+        simulate(diagram, scenario)
+        counts.append(len(ctrl.stats))
+    steps = scenario.t.size             # one update per sample
+    assert counts[0] == steps and counts[1] > steps + steps // 2
+
+
 def test_raw_output_within_the_joint_space_limits():
     """Driven hard (no scaling, 1 g steps and a pitch-rate sine) the MPC's own
     pose stays within every leg and passive-joint limit of the platform, checked
@@ -243,7 +257,8 @@ def test_parameter_file_carries_the_mpc_params(tmp_path):
     from hexmca import params_file
     from hexmca.cli import main
 
-    given = MPCParams(horizon=15, move_blocks=(1, 2, 4, 8), w_av=12.5, time_limit=None, forecast_tau=None)
+    given = MPCParams(horizon=15, move_blocks=(1, 2, 4, 8), w_av=12.5, time_limit=None, forecast_tau=None,
+                     relinearise=0.02)
     path = params_file.dump(tmp_path / "p.toml", {"mpc_params": given})
     text = path.read_text()
     assert "move_blocks = [1, 2, 4, 8]" in text and 'time_limit = "none"' in text

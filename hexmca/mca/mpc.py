@@ -130,15 +130,17 @@ class MPCParams(_Params):
     plan (slack aside) is beyond a joint-space limit by more than this
     fraction of the limit is refused (the fallback applies): a sign of an
     iterate far from converged. A warm-started solve that fails is tried once
-    more from a fresh solver before the fallback. ``relinearise`` (m or rad): when the
-    plan ends up farther than this from the poses its joint-space rows were
-    linearised at, they are linearised at the plan and the QP is solved once
-    more. ``matrix_tol``: while no joint-space row's gradient has changed by
-    more than this fraction of its largest entry, OSQP keeps the matrix it
-    holds (the rows stay exact at their linearisation poses; only the cost
-    vector and the bounds are updated, no new factorisation); 0: a new matrix
-    every solve. ``perception``: the sensed rate error is kept within this
-    fraction of the canal threshold (soft; None: no such row).
+    more from a fresh solver before the fallback. ``relinearise`` (m or rad) or
+    None: when the plan ends up farther than this from the poses its
+    joint-space rows were linearised at, they are linearised at the plan and
+    the QP is solved once more (None, the default: never; the next step's rows
+    are linearised along this plan anyway, docs/mpc.md). ``matrix_tol``:
+    while no joint-space row's gradient has changed by more than this
+    fraction of its largest entry, OSQP keeps the matrix it holds (the rows
+    stay exact at their linearisation poses; only the cost vector and the
+    bounds are updated, no new factorisation); 0: a new matrix every solve.
+    ``perception``: the sensed rate error is kept within this fraction of the
+    canal threshold (soft; None: no such row).
     ``forecast_tau`` (s): the causal forecast of the vehicle input over the
     horizon decays with this time constant (None: held; the default, 1 s, was
     chosen on both shipped drives, docs/mpc.md). ``brake_tau`` (s): the
@@ -167,7 +169,7 @@ class MPCParams(_Params):
     time_limit: float | None = 0.008
     accept_residual: float = 1e-3
     max_violation: float = 1.0
-    relinearise: float = 0.02
+    relinearise: float | None = None
     matrix_tol: float = 0.02
     perception: float | None = 0.7
     forecast_tau: float | None = 1.0
@@ -196,7 +198,8 @@ class MPCParams(_Params):
         check_positive("brake_tau", self.brake_tau, "s")
         check_nonnegative("accept_residual", self.accept_residual)
         check_positive("max_violation", self.max_violation)
-        check_positive("relinearise", self.relinearise)
+        if self.relinearise is not None:
+            check_positive("relinearise", self.relinearise)
         if not 0 <= self.matrix_tol < 1:
             raise ValueError(f"matrix_tol must be in [0, 1), got {self.matrix_tol!r}")
         if self.perception is not None:
@@ -906,7 +909,7 @@ class MPCBlock:
         if good and np.all(np.isfinite(xm1)):
             r_in = self._r_in(t, uin)
             z, _, _, last = c.solve(xm1, s1, r_in, ucur, lin, warm)
-            if z is not None and last is not None:
+            if z is not None and last is not None and c.p.relinearise is not None:
                 # the joint-space rows hold near the poses they were linearised at: when the
                 # plan moved away from them by more than relinearise, linearise at the plan
                 # and solve once more (one more sequential-QP iteration)
