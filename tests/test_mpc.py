@@ -233,6 +233,12 @@ def test_constraint_rows_fit_the_fixed_sparsity_pattern():
     mask[ctrl._rows, ctrl._cols] = True
     assert not np.any(a[~mask]) and np.count_nonzero(a) > 0.5 * mask.sum()
     assert np.all(lo <= hi)
+    # OSQP gets every row but the free ones (the passive joints' upper sides)
+    free = np.setdiff1d(np.arange(ctrl.n_con), ctrl._keep)
+    assert free.size == 2 * ctrl._legs.size * ctrl.m
+    assert np.all(np.isneginf(lo[free]) & np.isposinf(hi[free]))
+    assert np.all(np.isfinite(lo[ctrl._keep]) | np.isfinite(hi[ctrl._keep]))
+    np.testing.assert_array_equal(ctrl.matrix(a).toarray(), a[ctrl._keep])
 
 
 def test_causal_mpc_does_not_see_the_future_and_preview_does():

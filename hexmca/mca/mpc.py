@@ -541,13 +541,6 @@ class MPCController:
         r, c = np.concatenate(rows), np.concatenate(cols)
         self._rows, self._cols = r, c
         self.n_con = count
-        slot = np.arange(1, r.size + 1, dtype=float)
-        mat = sp.csc_matrix((slot, (r, c)), shape=(count, self.nz))
-        if mat.nnz != r.size:
-            raise AssertionError("duplicate entries in the constraint pattern")
-        perm = (mat.data - 1).astype(np.int64)
-        self._flat = (r * self.nz + c)[perm]           # dense (row, col) of each CSC value
-        self._csc = (mat.indices.copy(), mat.indptr.copy(), mat.shape)
         # the stages the rows are checked at: x rows at the ends of the blocks, input rows at
         # their starts; the linearisation is needed there only
         xs, us = self._xst + 1, self._ust
@@ -561,6 +554,32 @@ class MPCController:
         px_phys[:, :self._nphys] = True
         self._phys_rows = self.ns + np.flatnonzero(np.concatenate([px_phys.ravel(), np.ones(2 * m * self._pu, bool)]))
         self._build_row_constants()
+        self._build_pattern()
+
+    def _build_pattern(self):
+        """OSQP's constraint matrix: the rows of :meth:`constraints` without the
+        free ones (a side whose bound is infinite, as the passive joints' upper
+        side: they constrain nothing and would only cost in every
+        factorisation and iteration); ``_keep``: the rows given to OSQP."""
+        m, ns = self.m, self.ns
+        blo, bhi = self._blo0.copy(), self._bhi0.copy()
+        pr = self._perceived.size
+        if pr:                      # the sensed-rate rows' bounds move with the reference, by +-tc
+            blo[:, -pr:], bhi[:, -pr:] = -self._row_k["tc"], self._row_k["tc"]
+        keep = np.ones(self.n_con, bool)
+        kx = keep[ns:ns + 2 * m * self._px].reshape(m, self._px, 2)
+        kx[..., 0], kx[..., 1] = np.isfinite(blo), np.isfinite(bhi)
+        self._keep = np.flatnonzero(keep)
+        renumber = np.cumsum(keep) - 1
+        sel = keep[self._rows]
+        r, c = renumber[self._rows[sel]], self._cols[sel]
+        slot = np.arange(1, r.size + 1, dtype=float)
+        mat = sp.csc_matrix((slot, (r, c)), shape=(self._keep.size, self.nz))
+        if mat.nnz != r.size:
+            raise AssertionError("duplicate entries in the constraint pattern")
+        perm = (mat.data - 1).astype(np.int64)
+        self._flat = (self._rows[sel] * self.nz + c)[perm]     # dense (row, col) of each CSC value
+        self._csc = (mat.indices.copy(), mat.indptr.copy(), mat.shape)
 
     def _build_row_constants(self):
         """The normalisations, the bounds of the x rows, and the coefficients of
@@ -599,11 +618,12 @@ class MPCController:
         self._row_k, self._cx0, self._blo0, self._bhi0 = k, cx, blo, bhi
 
     def values(self, dense):
-        """The constraint matrix's values in OSQP's (CSC) order, of dense rows ``dense``."""
+        """The constraint matrix's values in OSQP's (CSC) order, of dense rows ``dense``
+        (:meth:`constraints`' layout; the free rows are left out)."""
         return dense.ravel()[self._flat]
 
     def matrix(self, dense):
-        """The constraint matrix (CSC, fixed pattern) of dense rows ``dense``."""
+        """The constraint matrix (CSC, fixed pattern, the free rows left out) of dense rows ``dense``."""
         idx, ptr, shape = self._csc
         return sp.csc_matrix((self.values(dense), idx, ptr), shape=shape)
 
@@ -761,7 +781,7 @@ class MPCController:
                         eps_abs=self.p.eps, eps_rel=self.p.eps, **OSQP_SETTINGS)
         if self.p.time_limit is not None:
             settings["time_limit"] = self.p.time_limit
-        self.solver.setup(self.P, q, self.matrix(a), lo, hi, **settings)
+        self.solver.setup(self.P, q, self.matrix(a), lo[self._keep], hi[self._keep], **settings)
 
     def solve(self, x0, s0, r_in, u_prev, lin_poses=None, warm=None):
         """Plan from model state ``x0``. Returns (z or None, status, solve
@@ -798,10 +818,11 @@ class MPCController:
         if warm is None:
             self._setup(q, a, lo, hi)
         else:
+            kept = self._keep
             if changed:
-                self.solver.update(q=q, l=lo, u=hi, Ax=self.values(a))
+                self.solver.update(q=q, l=lo[kept], u=hi[kept], Ax=self.values(a))
             else:
-                self.solver.update(q=q, l=lo, u=hi)
+                self.solver.update(q=q, l=lo[kept], u=hi[kept])
             self.solver.warm_start(x=warm[0], y=warm[1])
         res = self.solver.solve(raise_error=False)
         el, cpu = time.perf_counter() - t0, time.thread_time() - c0
