@@ -431,10 +431,12 @@ class MPCController:
             us[:, nd * j:nd * j + nd] += self.gam
             xs = self.phi @ xs
             self.sx[k], self.su[k] = xs, us
+        self._su_flat = self.su.reshape(n * nx, self.nU)
         self._build_cost()
         self._build_constraints()
         self._build_references()
         self.solver = None
+        self._ik_buf = None      # the IK kernel's packed geometry and output buffers (_linearise)
         self.stats = []          # (solve s, status, iterations, new matrix?, new solver?, solve CPU s) per solve
 
     def predict(self, x0, z):
@@ -482,8 +484,8 @@ class MPCController:
         """Linear cost term for initial state ``x0``, sensed references
         ``refs`` (N, n_sensed) at stages 1..N and the applied input ``u_prev``."""
         q = self._q0.copy()
-        g = np.einsum("kij,kj->ki", self._qk, self.sx @ x0) - refs @ self._qy     # (N, nx)
-        q[:self.nU] = np.einsum("kia,ki->a", self.su, g)
+        g = (self._qk @ (self.sx @ x0)[..., None])[..., 0] - refs @ self._qy     # (N, nx)
+        q[:self.nU] = g.ravel() @ self._su_flat
         q[:self.nd] -= self._rd * u_prev
         q[:self.nU] *= COST_SCALE
         return q
@@ -632,25 +634,33 @@ class MPCController:
         over the moved dofs of the legs :attr:`_legs`, at the poses of ``lin``
         (S, 2 nd: poses and rates), by central differences; and the legs'
         acceleration at zero pose acceleration, ``rate^T (d2 l / dq2) rate`` (S, legs)."""
+        from hexmca.kernels.geometry import ik_poses, pack_geometry
+
         h, hv = 1e-6, 1e-3
         nd = self.nd
         poses, rates = lin[:, :nd], lin[:, nd:]
-        full = np.zeros((poses.shape[0], 3 + 2 * nd, 6))
+        if not np.all(np.isfinite(lin)):
+            raise ValueError("linearisation poses and rates must be finite")
+        n = poses.shape[0]
+        # per pose: itself, +-h along each dof, +-hv along the rates
+        full = np.zeros((n, 3 + 2 * nd, 6))
         full[:, :, self.index] = poses[:, None, :]
-        for d in range(nd):
-            full[:, 1 + 2 * d, self.index[d]] += h
-            full[:, 2 + 2 * d, self.index[d]] -= h
+        d = np.arange(nd)
+        full[:, 1 + 2 * d, self.index] += h
+        full[:, 2 + 2 * d, self.index] -= h
         full[:, 1 + 2 * nd, self.index] += hv * rates
         full[:, 2 + 2 * nd, self.index] -= hv * rates
-        ik = inverse_kinematics(self.geometry, full.reshape(-1, 6))
-        shape, k = (poses.shape[0], 3 + 2 * nd, 6), self._legs
-        lengths, cos_u, cos_l = (v.reshape(shape)[..., k] for v in
-                                 (ik.lengths, np.cos(ik.upper_joint_angles), np.cos(ik.lower_joint_angles)))
+        if self._ik_buf is None or self._ik_buf[0].shape[0] != full.shape[0] * full.shape[1]:
+            k = full.shape[0] * full.shape[1]
+            self._ik_geo = pack_geometry(self.geometry)
+            self._ik_buf = (np.empty((k, 6)), np.empty((k, 6)), np.empty((k, 6)), np.empty((k, 6, 3)), np.empty(k))
+        ik_poses(self._ik_geo, full.reshape(-1, 6), *self._ik_buf)       # the IK kernel, buffers kept
+        lengths, upper, lower = (b.reshape(n, 3 + 2 * nd, 6)[..., self._legs] for b in self._ik_buf[:3])
         curv = (lengths[:, 1 + 2 * nd] - 2 * lengths[:, 0] + lengths[:, 2 + 2 * nd]) / hv**2
         out = []
-        for arr in (lengths, cos_u, cos_l):
-            grad = np.stack([(arr[:, 1 + 2 * d] - arr[:, 2 + 2 * d]) / (2 * h) for d in range(nd)], axis=-1)
-            out.append((arr[:, 0], grad))        # (S, legs), (S, legs, nd)
+        for arr in (lengths, np.cos(upper), np.cos(lower)):
+            grad = (arr[:, 1:1 + 2 * nd:2] - arr[:, 2:2 + 2 * nd:2]) / (2 * h)       # (S, nd, legs)
+            out.append((arr[:, 0], grad.transpose(0, 2, 1)))     # (S, legs), (S, legs, nd)
         return out, curv
 
     def constraints(self, x0, lin_poses, refs, keep_tol=0.0):
@@ -688,7 +698,7 @@ class MPCController:
         g0[:, 3 * nl:4 * nl] = cu[ix] / k["sc_u"]
         g0[:, 4 * nl:5 * nl] = cl[ix] / k["sc_l"]
         lin = slice(5 * nl, self._px)
-        g0[:, lin] = np.einsum("kpi,ki->kp", self._cx0[:, lin], xbar)
+        g0[:, lin] = (self._cx0[:, lin] @ xbar[..., None])[..., 0]
         pr = self._perceived
         if pr.size:        # the sensed rate error within the canal threshold (perception)
             no = len(self.cues.otolith)
@@ -710,8 +720,8 @@ class MPCController:
             self._used = (cx, cu_)
         # condensed: x_k = free_k + Su_k U
         free = self._sx_chk @ x0
-        row_u = np.einsum("kpi,kia->kpa", cx, self._su_chk)                          # (M, Px, nU)
-        shift = g0 + np.einsum("kpi,ki->kp", cx, free - xbar)
+        row_u = cx @ self._su_chk                                                    # (M, Px, nU)
+        shift = g0 + (cx @ (free - xbar)[..., None])[..., 0]
         a = np.zeros((self.n_con, self.nz))
         lo, hi = np.empty(self.n_con), np.empty(self.n_con)
         ns, ph, blk = self.ns, self._nphys, np.arange(m)
