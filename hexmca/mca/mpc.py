@@ -100,6 +100,11 @@ SLACK_QUADRATIC = 10.0
 # _build_cost): OSQP's tolerances are relative to the cost's size, and unscaled the
 # input directions that matter little to the cost stay inaccurate
 COST_SCALE = 100.0
+# OSQP settings other than its defaults (docs/mpc.md, "Speed"): no Ruiz scaling (the rows are
+# normalised by their limits already; scaling costs as much as the factorisation at every new
+# matrix and leaves ADMM slower here), the termination checked every 5 iterations instead of 25
+# (a warm start is often converged after 5), rho adapted every 10 iterations instead of 50
+OSQP_SETTINGS = {"scaling": 0, "check_termination": 5, "adaptive_rho_interval": 10}
 
 
 @dataclass(frozen=True)
@@ -129,15 +134,17 @@ class MPCParams(_Params):
     plan (slack aside) is beyond a joint-space limit by more than this
     fraction of the limit is refused (the fallback applies): a sign of an
     iterate far from converged. A warm-started solve that fails is tried once
-    more from a fresh solver before the fallback. ``relinearise`` (m or rad): when the
-    plan ends up farther than this from the poses its joint-space rows were
-    linearised at, they are linearised at the plan and the QP is solved once
-    more. ``matrix_tol``: while no joint-space row's gradient has changed by
-    more than this fraction of its largest entry, OSQP keeps the matrix it
-    holds (the rows stay exact at their linearisation poses; only the cost
-    vector and the bounds are updated, no new factorisation); 0: a new matrix
-    every solve. ``perception``: the sensed rate error is kept within this
-    fraction of the canal threshold (soft; None: no such row).
+    more from a fresh solver before the fallback. ``relinearise`` (m or rad) or
+    None: when the plan ends up farther than this from the poses its
+    joint-space rows were linearised at, they are linearised at the plan and
+    the QP is solved once more (None, the default: never; the next step's rows
+    are linearised along this plan anyway, docs/mpc.md). ``matrix_tol``:
+    while no joint-space row's gradient has changed by more than this
+    fraction of its largest entry, OSQP keeps the matrix it holds (the rows
+    stay exact at their linearisation poses; only the cost vector and the
+    bounds are updated, no new factorisation); 0: a new matrix every solve.
+    ``perception``: the sensed rate error is kept within this fraction of the
+    canal threshold (soft; None: no such row).
     ``forecast_tau`` (s): the causal forecast of the vehicle input over the
     horizon decays with this time constant (None: held; the default, 1 s, was
     chosen on both shipped drives, docs/mpc.md). ``brake_tau`` (s): the
@@ -166,7 +173,7 @@ class MPCParams(_Params):
     time_limit: float | None = 0.008
     accept_residual: float = 1e-3
     max_violation: float = 1.0
-    relinearise: float = 0.02
+    relinearise: float | None = None
     matrix_tol: float = 0.02
     perception: float | None = 0.7
     forecast_tau: float | None = 1.0
@@ -195,7 +202,8 @@ class MPCParams(_Params):
         check_positive("brake_tau", self.brake_tau, "s")
         check_nonnegative("accept_residual", self.accept_residual)
         check_positive("max_violation", self.max_violation)
-        check_positive("relinearise", self.relinearise)
+        if self.relinearise is not None:
+            check_positive("relinearise", self.relinearise)
         if not 0 <= self.matrix_tol < 1:
             raise ValueError(f"matrix_tol must be in [0, 1), got {self.matrix_tol!r}")
         if self.perception is not None:
@@ -412,7 +420,7 @@ class MPCController:
         self.m = len(p.move_blocks)
         self.nU = nd * self.m
         # joint-space and tilt rows are checked at the end of each input block (states) and
-        # at its start (inputs); one slack per block
+        # at its start (inputs); two slacks per block (joint-space rows, perception rows)
         self._xst = np.cumsum(p.move_blocks) - 1          # index into the predicted states x_1..x_N
         self._ust = self._xst + 1 - np.asarray(p.move_blocks)   # stage of each block's first input
         # variables: input blocks, then two slacks per block: one for its joint-space rows, one
@@ -431,10 +439,12 @@ class MPCController:
             us[:, nd * j:nd * j + nd] += self.gam
             xs = self.phi @ xs
             self.sx[k], self.su[k] = xs, us
+        self._su_flat = self.su.reshape(n * nx, self.nU)
         self._build_cost()
         self._build_constraints()
         self._build_references()
         self.solver = None
+        self._ik_buf = None      # the IK kernel's packed geometry and output buffers (_linearise)
         self.stats = []          # (solve s, status, iterations, new matrix?, new solver?, solve CPU s) per solve
 
     def predict(self, x0, z):
@@ -482,8 +492,8 @@ class MPCController:
         """Linear cost term for initial state ``x0``, sensed references
         ``refs`` (N, n_sensed) at stages 1..N and the applied input ``u_prev``."""
         q = self._q0.copy()
-        g = np.einsum("kij,kj->ki", self._qk, self.sx @ x0) - refs @ self._qy     # (N, nx)
-        q[:self.nU] = np.einsum("kia,ki->a", self.su, g)
+        g = (self._qk @ (self.sx @ x0)[..., None])[..., 0] - refs @ self._qy     # (N, nx)
+        q[:self.nU] = g.ravel() @ self._su_flat
         q[:self.nd] -= self._rd * u_prev
         q[:self.nU] *= COST_SCALE
         return q
@@ -541,13 +551,6 @@ class MPCController:
         r, c = np.concatenate(rows), np.concatenate(cols)
         self._rows, self._cols = r, c
         self.n_con = count
-        slot = np.arange(1, r.size + 1, dtype=float)
-        mat = sp.csc_matrix((slot, (r, c)), shape=(count, self.nz))
-        if mat.nnz != r.size:
-            raise AssertionError("duplicate entries in the constraint pattern")
-        perm = (mat.data - 1).astype(np.int64)
-        self._flat = (r * self.nz + c)[perm]           # dense (row, col) of each CSC value
-        self._csc = (mat.indices.copy(), mat.indptr.copy(), mat.shape)
         # the stages the rows are checked at: x rows at the ends of the blocks, input rows at
         # their starts; the linearisation is needed there only
         xs, us = self._xst + 1, self._ust
@@ -561,6 +564,32 @@ class MPCController:
         px_phys[:, :self._nphys] = True
         self._phys_rows = self.ns + np.flatnonzero(np.concatenate([px_phys.ravel(), np.ones(2 * m * self._pu, bool)]))
         self._build_row_constants()
+        self._build_pattern()
+
+    def _build_pattern(self):
+        """OSQP's constraint matrix: the rows of :meth:`constraints` without the
+        free ones (a side whose bound is infinite, as the passive joints' upper
+        side: they constrain nothing and would only cost in every
+        factorisation and iteration); ``_keep``: the rows given to OSQP."""
+        m, ns = self.m, self.ns
+        blo, bhi = self._blo0.copy(), self._bhi0.copy()
+        pr = self._perceived.size
+        if pr:                      # the sensed-rate rows' bounds move with the reference, by +-tc
+            blo[:, -pr:], bhi[:, -pr:] = -self._row_k["tc"], self._row_k["tc"]
+        keep = np.ones(self.n_con, bool)
+        kx = keep[ns:ns + 2 * m * self._px].reshape(m, self._px, 2)
+        kx[..., 0], kx[..., 1] = np.isfinite(blo), np.isfinite(bhi)
+        self._keep = np.flatnonzero(keep)
+        renumber = np.cumsum(keep) - 1
+        sel = keep[self._rows]
+        r, c = renumber[self._rows[sel]], self._cols[sel]
+        slot = np.arange(1, r.size + 1, dtype=float)
+        mat = sp.csc_matrix((slot, (r, c)), shape=(self._keep.size, self.nz))
+        if mat.nnz != r.size:
+            raise AssertionError("duplicate entries in the constraint pattern")
+        perm = (mat.data - 1).astype(np.int64)
+        self._flat = (self._rows[sel] * self.nz + c)[perm]     # dense (row, col) of each CSC value
+        self._csc = (mat.indices.copy(), mat.indptr.copy(), mat.shape)
 
     def _build_row_constants(self):
         """The normalisations, the bounds of the x rows, and the coefficients of
@@ -599,11 +628,12 @@ class MPCController:
         self._row_k, self._cx0, self._blo0, self._bhi0 = k, cx, blo, bhi
 
     def values(self, dense):
-        """The constraint matrix's values in OSQP's (CSC) order, of dense rows ``dense``."""
+        """The constraint matrix's values in OSQP's (CSC) order, of dense rows ``dense``
+        (:meth:`constraints`' layout; the free rows are left out)."""
         return dense.ravel()[self._flat]
 
     def matrix(self, dense):
-        """The constraint matrix (CSC, fixed pattern) of dense rows ``dense``."""
+        """The constraint matrix (CSC, fixed pattern, the free rows left out) of dense rows ``dense``."""
         idx, ptr, shape = self._csc
         return sp.csc_matrix((self.values(dense), idx, ptr), shape=shape)
 
@@ -612,25 +642,33 @@ class MPCController:
         over the moved dofs of the legs :attr:`_legs`, at the poses of ``lin``
         (S, 2 nd: poses and rates), by central differences; and the legs'
         acceleration at zero pose acceleration, ``rate^T (d2 l / dq2) rate`` (S, legs)."""
+        from hexmca.kernels.geometry import ik_poses, pack_geometry
+
         h, hv = 1e-6, 1e-3
         nd = self.nd
         poses, rates = lin[:, :nd], lin[:, nd:]
-        full = np.zeros((poses.shape[0], 3 + 2 * nd, 6))
+        if not np.all(np.isfinite(lin)):
+            raise ValueError("linearisation poses and rates must be finite")
+        n = poses.shape[0]
+        # per pose: itself, +-h along each dof, +-hv along the rates
+        full = np.zeros((n, 3 + 2 * nd, 6))
         full[:, :, self.index] = poses[:, None, :]
-        for d in range(nd):
-            full[:, 1 + 2 * d, self.index[d]] += h
-            full[:, 2 + 2 * d, self.index[d]] -= h
+        d = np.arange(nd)
+        full[:, 1 + 2 * d, self.index] += h
+        full[:, 2 + 2 * d, self.index] -= h
         full[:, 1 + 2 * nd, self.index] += hv * rates
         full[:, 2 + 2 * nd, self.index] -= hv * rates
-        ik = inverse_kinematics(self.geometry, full.reshape(-1, 6))
-        shape, k = (poses.shape[0], 3 + 2 * nd, 6), self._legs
-        lengths, cos_u, cos_l = (v.reshape(shape)[..., k] for v in
-                                 (ik.lengths, np.cos(ik.upper_joint_angles), np.cos(ik.lower_joint_angles)))
+        if self._ik_buf is None or self._ik_buf[0].shape[0] != full.shape[0] * full.shape[1]:
+            k = full.shape[0] * full.shape[1]
+            self._ik_geo = pack_geometry(self.geometry)
+            self._ik_buf = (np.empty((k, 6)), np.empty((k, 6)), np.empty((k, 6)), np.empty((k, 6, 3)), np.empty(k))
+        ik_poses(self._ik_geo, full.reshape(-1, 6), *self._ik_buf)       # the IK kernel, buffers kept
+        lengths, upper, lower = (b.reshape(n, 3 + 2 * nd, 6)[..., self._legs] for b in self._ik_buf[:3])
         curv = (lengths[:, 1 + 2 * nd] - 2 * lengths[:, 0] + lengths[:, 2 + 2 * nd]) / hv**2
         out = []
-        for arr in (lengths, cos_u, cos_l):
-            grad = np.stack([(arr[:, 1 + 2 * d] - arr[:, 2 + 2 * d]) / (2 * h) for d in range(nd)], axis=-1)
-            out.append((arr[:, 0], grad))        # (S, legs), (S, legs, nd)
+        for arr in (lengths, np.cos(upper), np.cos(lower)):
+            grad = (arr[:, 1:1 + 2 * nd:2] - arr[:, 2:2 + 2 * nd:2]) / (2 * h)       # (S, nd, legs)
+            out.append((arr[:, 0], grad.transpose(0, 2, 1)))     # (S, legs), (S, legs, nd)
         return out, curv
 
     def constraints(self, x0, lin_poses, refs, keep_tol=0.0):
@@ -668,7 +706,7 @@ class MPCController:
         g0[:, 3 * nl:4 * nl] = cu[ix] / k["sc_u"]
         g0[:, 4 * nl:5 * nl] = cl[ix] / k["sc_l"]
         lin = slice(5 * nl, self._px)
-        g0[:, lin] = np.einsum("kpi,ki->kp", self._cx0[:, lin], xbar)
+        g0[:, lin] = (self._cx0[:, lin] @ xbar[..., None])[..., 0]
         pr = self._perceived
         if pr.size:        # the sensed rate error within the canal threshold (perception)
             no = len(self.cues.otolith)
@@ -690,8 +728,8 @@ class MPCController:
             self._used = (cx, cu_)
         # condensed: x_k = free_k + Su_k U
         free = self._sx_chk @ x0
-        row_u = np.einsum("kpi,kia->kpa", cx, self._su_chk)                          # (M, Px, nU)
-        shift = g0 + np.einsum("kpi,ki->kp", cx, free - xbar)
+        row_u = cx @ self._su_chk                                                    # (M, Px, nU)
+        shift = g0 + (cx @ (free - xbar)[..., None])[..., 0]
         a = np.zeros((self.n_con, self.nz))
         lo, hi = np.empty(self.n_con), np.empty(self.n_con)
         ns, ph, blk = self.ns, self._nphys, np.arange(m)
@@ -758,10 +796,10 @@ class MPCController:
     def _setup(self, q, a, lo, hi):
         self.solver = osqp.OSQP()
         settings = dict(verbose=False, warm_starting=True, polishing=False, max_iter=self.p.max_iter,
-                        eps_abs=self.p.eps, eps_rel=self.p.eps)
+                        eps_abs=self.p.eps, eps_rel=self.p.eps, **OSQP_SETTINGS)
         if self.p.time_limit is not None:
             settings["time_limit"] = self.p.time_limit
-        self.solver.setup(self.P, q, self.matrix(a), lo, hi, **settings)
+        self.solver.setup(self.P, q, self.matrix(a), lo[self._keep], hi[self._keep], **settings)
 
     def solve(self, x0, s0, r_in, u_prev, lin_poses=None, warm=None):
         """Plan from model state ``x0``. Returns (z or None, status, solve
@@ -798,10 +836,11 @@ class MPCController:
         if warm is None:
             self._setup(q, a, lo, hi)
         else:
+            kept = self._keep
             if changed:
-                self.solver.update(q=q, l=lo, u=hi, Ax=self.values(a))
+                self.solver.update(q=q, l=lo[kept], u=hi[kept], Ax=self.values(a))
             else:
-                self.solver.update(q=q, l=lo, u=hi)
+                self.solver.update(q=q, l=lo[kept], u=hi[kept])
             self.solver.warm_start(x=warm[0], y=warm[1])
         res = self.solver.solve(raise_error=False)
         el, cpu = time.perf_counter() - t0, time.thread_time() - c0
@@ -909,7 +948,7 @@ class MPCBlock:
         if good and np.all(np.isfinite(xm1)):
             r_in = self._r_in(t, uin)
             z, _, _, last = c.solve(xm1, s1, r_in, ucur, lin, warm)
-            if z is not None and last is not None:
+            if z is not None and last is not None and c.p.relinearise is not None:
                 # the joint-space rows hold near the poses they were linearised at: when the
                 # plan moved away from them by more than relinearise, linearise at the plan
                 # and solve once more (one more sequential-QP iteration)
