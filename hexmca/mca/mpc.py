@@ -92,6 +92,7 @@ from hexmca.platform import AXES, PlatformGeometry, default_geometry, inverse_ki
 from hexmca.signals import ROTATIONAL, SIX_AXES, TRANSLATIONAL, check_channels, names, vehicle_inputs
 
 _SOLVED = int(osqp.SolverStatus.OSQP_SOLVED)
+_TIME_LIMIT = int(osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED)
 # stopped early (iteration or time limit, or solved to low accuracy): the iterate may be used
 _STOPPED = (int(osqp.SolverStatus.OSQP_MAX_ITER_REACHED), int(osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED),
             int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE))
@@ -115,12 +116,15 @@ class MPCParams(_Params):
     of model-predictive cueing, e.g. Dagdelen et al. 2009, Katliar et al.
     2017); ``move_blocks``: stages over which each input is held (sums to
     ``horizon``). Cost weights: ``w_sf`` on the sensed specific-force error
-    ((m/s^2)^-2), ``w_av`` on the sensed rate error ((rad/s)^-2; the default
-    is three times the ratio of the squared perception thresholds, 0.17 m/s^2
-    and 3 deg/s, chosen on the shipped drive, docs/mpc.md); ``r_acc``/``r_alpha`` on the linear/angular acceleration,
-    ``rd_acc``/``rd_alpha`` on their rates of change (jerk); washout ``w_pos``,
-    ``w_vel`` on the translational position and velocity, ``w_angle``,
-    ``w_rate`` on the angle and rate; ``terminal`` multiplies the washout at
+    along x ((m/s^2)^-2), ``w_av`` on the sensed pitch-rate error ((rad/s)^-2;
+    the default is three times the ratio of the squared perception
+    thresholds, 0.17 m/s^2 and 3 deg/s, chosen on the shipped drive,
+    docs/mpc.md); every other axis's error weighs by the squared ratio of
+    surge's (pitch's) threshold to its own; ``r_acc``/``r_alpha`` on the
+    linear/angular accelerations, ``rd_acc``/``rd_alpha`` on their rates of
+    change (jerk); washout ``w_pos``, ``w_vel`` on the translational
+    positions and velocities, ``w_angle`` on the roll and pitch angles,
+    ``w_yaw`` on the yaw angle, ``w_rate`` on the angular rates; ``terminal`` multiplies the washout at
     the last stage; ``soft_penalty`` is the exact-penalty weight on the
     slacks (per unit of normalised violation). ``margin``: fraction of each
     joint-space limit kept free (the safety stage guards the last 2 %).
@@ -133,8 +137,9 @@ class MPCParams(_Params):
     OSQP fails, the fallback applies. ``max_violation``: a solution whose
     plan (slack aside) is beyond a joint-space limit by more than this
     fraction of the limit is refused (the fallback applies): a sign of an
-    iterate far from converged. A warm-started solve that fails is tried once
-    more from a fresh solver before the fallback. ``relinearise`` (m or rad) or
+    iterate far from converged. A warm-started solve that fails (other than
+    by the time limit) is tried once more from a fresh solver, within what is
+    left of ``time_limit``, before the fallback. ``relinearise`` (m or rad) or
     None: when the plan ends up farther than this from the poses its
     joint-space rows were linearised at, they are linearised at the plan and
     the QP is solved once more (None, the default: never; the next step's rows
@@ -143,8 +148,8 @@ class MPCParams(_Params):
     fraction of its largest entry, OSQP keeps the matrix it holds (the rows
     stay exact at their linearisation poses; only the cost vector and the
     bounds are updated, no new factorisation); 0: a new matrix every solve.
-    ``perception``: the sensed rate error is kept within this fraction of the
-    canal threshold (soft; None: no such row).
+    ``perception``: the sensed roll- and pitch-rate errors are kept within
+    this fraction of the canal threshold (soft; None: no such rows).
     ``forecast_tau`` (s): the causal forecast of the vehicle input over the
     horizon decays with this time constant (None: held; the default, 1 s, was
     chosen on both shipped drives, docs/mpc.md). ``brake_tau`` (s): the
@@ -444,6 +449,7 @@ class MPCController:
         self._build_constraints()
         self._build_references()
         self.solver = None
+        self.lin_used = None     # the linearisation poses of the last solve's plan
         self._ik_buf = None      # the IK kernel's packed geometry and output buffers (_linearise)
         self.stats = []          # (solve s, status, iterations, new matrix?, new solver?, solve CPU s) per solve
 
@@ -793,12 +799,13 @@ class MPCController:
         return self._ref_s @ s0 + self._ref_seq @ r_in.ravel()
 
     # ------------------------------------------------------------- solve
-    def _setup(self, q, a, lo, hi):
+    def _setup(self, q, a, lo, hi, time_limit=None):
         self.solver = osqp.OSQP()
         settings = dict(verbose=False, warm_starting=True, polishing=False, max_iter=self.p.max_iter,
                         eps_abs=self.p.eps, eps_rel=self.p.eps, **OSQP_SETTINGS)
-        if self.p.time_limit is not None:
-            settings["time_limit"] = self.p.time_limit
+        time_limit = self.p.time_limit if time_limit is None else time_limit
+        if time_limit is not None:
+            settings["time_limit"] = time_limit
         self.solver.setup(self.P, q, self.matrix(a), lo[self._keep], hi[self._keep], **settings)
 
     def solve(self, x0, s0, r_in, u_prev, lin_poses=None, warm=None):
@@ -816,13 +823,17 @@ class MPCController:
             self._used = None
         a, lo, hi, changed = self.constraints(x0, lin_poses, refs, keep_tol=self.p.matrix_tol)
         z, status, el, last = self._attempt(q, a, lo, hi, changed, None if fresh else warm)
-        if z is None and not (fresh and cold):
+        self.lin_used = lin_poses
+        budget = None if self.p.time_limit is None else self.p.time_limit - el
+        if z is None and not (fresh and cold) and status != _TIME_LIMIT and (budget is None or budget > 0):
             # a warm start, or rows linearised along the previous plan, can leave ADMM
             # stalled where a cold start (a fresh solver, the rows linearised at the
-            # current pose) converges: one more attempt from scratch
+            # current pose) converges: one more attempt from scratch, within what is left
+            # of the time limit (none after a time-out: the machine is busy, not the solver)
             self._used = None
-            a, lo, hi, changed = self.constraints(x0, self._held(x0), refs)
-            z, status, el2, last = self._attempt(q, a, lo, hi, changed, None)
+            self.lin_used = self._held(x0)
+            a, lo, hi, changed = self.constraints(x0, self.lin_used, refs)
+            z, status, el2, last = self._attempt(q, a, lo, hi, changed, None, budget)
             el += el2
         return z, status, el, last
 
@@ -830,11 +841,12 @@ class MPCController:
         """Linearisation poses and rates (N + 1, 2 nd): x0's at every stage."""
         return np.repeat(np.concatenate([x0[self.model.pos], x0[self.model.vel]])[None], self.n + 1, axis=0)
 
-    def _attempt(self, q, a, lo, hi, changed, warm):
-        """One OSQP solve (``warm`` None: a fresh solver); (z or None, status, seconds, last iterate)."""
+    def _attempt(self, q, a, lo, hi, changed, warm, time_limit=None):
+        """One OSQP solve (``warm`` None: a fresh solver, with ``time_limit``,
+        default ``p.time_limit``); (z or None, status, seconds, last iterate)."""
         t0, c0 = time.perf_counter(), time.thread_time()
         if warm is None:
-            self._setup(q, a, lo, hi)
+            self._setup(q, a, lo, hi, time_limit)
         else:
             kept = self._keep
             if changed:
@@ -952,7 +964,7 @@ class MPCBlock:
                 # the joint-space rows hold near the poses they were linearised at: when the
                 # plan moved away from them by more than relinearise, linearise at the plan
                 # and solve once more (one more sequential-QP iteration)
-                lin0 = self._lin_poses(xm1, None) if lin is None else lin
+                lin0 = c.lin_used           # the poses the plan's rows were linearised at
                 new = self._lin_poses(xm1, z)
                 if np.max(np.abs(new - lin0)) > c.p.relinearise:
                     z2, _, _, last2 = c.solve(xm1, s1, r_in, ucur, new, last)
