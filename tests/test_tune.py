@@ -475,3 +475,15 @@ def test_mpc_base_with_unset_fields_starts_at_the_bounds_middle():
     assert values["mpc.perception"] == pytest.approx(0.5 * (0.5 + 0.95))
     assert values["mpc.w_av"] == 12.0 and "mpc.w_yaw" not in b
     assert to_kwargs("mpc", values, base)["mpc_params"].forecast_tau == pytest.approx(math.sqrt(0.9))
+
+
+def test_the_mpc_is_constrained_with_half_its_own_margin():
+    """The MPC rides its own (linearised) 5 % margin: its constraints check the
+    true peaks with half of it, or half the base's; the other MCAs with 5 %."""
+    from hexmca.mca.mpc import MPCParams
+    from hexmca.tune.cli import default_margin
+    from hexmca.tune.objective import WORKSPACE_MARGIN
+
+    assert default_margin("mpc", {}) == pytest.approx(0.5 * MPCParams().margin)
+    assert default_margin("mpc", {"mpc_params": MPCParams(margin=0.1)}) == pytest.approx(0.05)
+    assert default_margin("adaptive_joint", {"mpc_params": MPCParams(margin=0.1)}) == WORKSPACE_MARGIN

@@ -42,7 +42,8 @@ def add_parser(subparsers) -> None:
     st.add_argument("--sampler", choices=SAMPLERS, default="tpe", help="optuna sampler (default tpe)")
     st.add_argument("--seed", type=_nonneg_int, default=None, help="sampler seed (default: random)")
     st.add_argument("--margin", type=float, default=None,
-                    help="workspace margin, a fraction of each limit (default 0.05)")
+                    help="workspace margin, a fraction of each limit (default 0.05; mpc: half its own margin, "
+                         "0.025)")
     st.add_argument("--no-table", action="store_true", help="skip the Table III runs at the end")
     st.add_argument("--bench", action="store_true",
                     help="measure trials per second of every MCA and the classical sweep time, then exit")
@@ -131,11 +132,23 @@ def _main(args) -> int:
                     margin=args.margin, table=not args.no_table)
 
 
+def default_margin(mca: str, base: dict) -> float:
+    """The workspace margin of the constraints: :data:`~hexmca.tune.objective.WORKSPACE_MARGIN`
+    (5 %); for the MPC half its own ``margin``: it keeps that much of each limit free by
+    rows linearised through the IK and rides them, so its true peaks come within a
+    fraction of a percent of it, either side."""
+    from hexmca.mca.mpc import MPCParams
+    from hexmca.tune.objective import WORKSPACE_MARGIN
+
+    if mca == "mpc":
+        return 0.5 * (base.get("mpc_params") or MPCParams()).margin
+    return WORKSPACE_MARGIN
+
+
 def run_tune(mca, tuning, held, geometry, base, out, storage, study_name, trials, workers=1, dask=None,
              sampler="tpe", seed=None, margin=None, table=True) -> int:
     from hexmca.cli import UsageError
     from hexmca.tune import report
-    from hexmca.tune.objective import WORKSPACE_MARGIN
     from hexmca.tune.runner import executor_for, log_stderr, open_study, optimize
 
     try:
@@ -147,7 +160,9 @@ def run_tune(mca, tuning, held, geometry, base, out, storage, study_name, trials
     before = report.finished(study)
     vest = (base.get("otolith_params"), base.get("canal_params"))     # None: the per-axis defaults
     fixed = {k: v for k, v in base.items() if k in ("params", "fuzzy", "mpc_params")}     # the fields not tuned
-    task_args = (tuning, geometry, *vest, WORKSPACE_MARGIN if margin is None else margin, fixed)
+    if margin is None:
+        margin = default_margin(mca, base)
+    task_args = (tuning, geometry, *vest, margin, fixed)
     where = f"Dask cluster {dask}" if dask else (f"{workers} local processes" if workers > 1 else "this process")
     log_stderr(f"tune {mca}: study {study_name!r} in {storage} ({before} trials so far); adding {trials} on "
                f"{where}; scenarios: {', '.join(f'{s.name} ({s.t[-1]:.0f} s)' for s in tuning)}")
