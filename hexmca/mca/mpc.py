@@ -124,7 +124,8 @@ class MPCParams(_Params):
     linear/angular accelerations, ``rd_acc``/``rd_alpha`` on their rates of
     change (jerk); washout ``w_pos``, ``w_vel`` on the translational
     positions and velocities, ``w_angle`` on the roll and pitch angles,
-    ``w_yaw`` on the yaw angle, ``w_rate`` on the angular rates; ``terminal`` multiplies the washout at
+    ``w_yaw`` on the yaw angle (0.01: at 0.05 the yaw OMCT at 0.1 rad/s gave
+    1.13 times the scale factor, docs/mpc.md), ``w_rate`` on the angular rates; ``terminal`` multiplies the washout at
     the last stage; ``soft_penalty`` is the exact-penalty weight on the
     slacks (per unit of normalised violation). ``margin``: fraction of each
     joint-space limit kept free (the safety stage guards the last 2 %).
@@ -168,7 +169,7 @@ class MPCParams(_Params):
     w_pos: float = 0.05
     w_vel: float = 0.05
     w_angle: float = 0.05
-    w_yaw: float = 0.05
+    w_yaw: float = 0.01
     w_rate: float = 0.0
     terminal: float = 2.0
     soft_penalty: float = 1e3
