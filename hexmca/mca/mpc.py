@@ -257,8 +257,8 @@ def cues_of(channels) -> Cues:
     every channel moved and sensed, tilt coordination as the other MCAs have it
     (surge into pitch, sway into roll, :data:`hexmca.signals.TILT`)."""
     chans = check_channels(channels)
-    oto = tuple((a, names(a).tilt_axis if names(a).tilt_axis in chans else None, names(a).tilt_sign)
-                for a in chans if a in TRANSLATIONAL)
+    # check_channels has made sure a tilted channel comes with its tilt axis
+    oto = tuple((a, names(a).tilt_axis, names(a).tilt_sign) for a in chans if a in TRANSLATIONAL)
     canal = tuple(a for a in chans if a in ROTATIONAL)
     tilted = {t for _, t, _ in oto if t is not None}
     return Cues(dofs=chans, otolith=oto, canal=canal, tilt=tuple(a for a in canal if a in tilted))
@@ -529,14 +529,12 @@ class MPCController:
         nt = len(self.cues.tilt)
         # rows on the state at the end of each block, then rows on each block's first input
         self._x_groups = [("leg", nl), ("stop", nl), ("speed", nl), ("joint_u", nl), ("joint_l", nl)]
-        if nt:
-            self._x_groups += [("tilt_rate", nt), ("tilt_accel", nt)]
-        # the sensed rate error of the tilt axes within the canal threshold: where a tilt
-        # could be felt as rotation (yaw's sustained rates in a long turn are beyond any
-        # platform's yaw range: its error is left to the cost)
+        # then the tilt rate and acceleration, and the sensed rate error of the tilt axes within
+        # the canal threshold: where a tilt could be felt as rotation (yaw's sustained rates in a
+        # long turn are beyond any platform's yaw range: its error is left to the cost)
         self._perceived = np.array([self.cues.canal.index(a) for a in self.cues.tilt], int)
         if nt:
-            self._x_groups += [("sensed_rate", nt)]
+            self._x_groups += [("tilt_rate", nt), ("tilt_accel", nt), ("sensed_rate", nt)]
         self._u_groups = [("accel", nl)]
         self._px = sum(per for _, per in self._x_groups)
         self._pu = sum(per for _, per in self._u_groups)
@@ -989,12 +987,9 @@ class MPCBlock:
         return xn
 
     def _lin_poses(self, x0, z):
-        """Linearisation poses and rates (N + 1, 2 nd): stage 0 at x0, then the
-        plan ``z``'s (None: x0's, held)."""
+        """Linearisation poses and rates (N + 1, 2 nd): stage 0 at x0, then the plan ``z``'s."""
         m = self.c.model
         cols = np.concatenate([m.pos, m.vel])
-        if z is None:
-            return np.repeat(x0[cols][None], self.c.n + 1, axis=0)
         return np.vstack([x0[cols], self.c.predict(x0, z)[:, cols]])
 
     def output(self, t, x, u=None, params=None):
@@ -1080,7 +1075,8 @@ def mpc(params: ClassicalParams | Mapping | None = None, mpc_params: MPCParams =
             raise ValueError(f"preview must be a scenario or finite vehicle inputs ({len(chans)}, N), got shape "
                              f"{preview.shape}")
         preview = preview * scales[:, None]
-    # the raw records (each axis's threshold_of and the record's own threshold set the weights)
+    # the records of all six axes, whatever the channels: surge's and pitch's thresholds set
+    # the scale of the sensed-error weights (MPCController)
     oto = _per_channel("otolith parameters", otolith_params, DEFAULT_OTOLITH, OtolithParams)
     can = _per_channel("canal parameters", canal_params, DEFAULT_CANAL, CanalParams)
     ctrl = MPCController(mpc_params, per, oto, can, geometry, cues)

@@ -133,6 +133,7 @@ TUNABLE = tuple(SPACES)
 
 _CLASSES = {"classical": (ClassicalParams, "params"), "fuzzy": (FuzzyParams, "fuzzy"),
             "mpc": (MPCParams, "mpc_params")}
+_KW_CLASS = {kw: cls for cls, kw in _CLASSES.values()}
 
 TUNED_CHANNELS = SIX_AXES
 """The channels the tuned ``ClassicalParams`` record is applied to: all six,
@@ -164,7 +165,7 @@ def _base_object(kw: str, base: dict):
     """The object a trial starts from for ``kw`` ("params", "fuzzy", "mpc_params"): base's, or the defaults."""
     if kw == "params":
         return base_classical(base.get("params"))
-    return base.get(kw) or _CLASSES[{"fuzzy": "fuzzy", "mpc_params": "mpc"}[kw]][0]()
+    return base.get(kw) or _KW_CLASS[kw]()
 
 
 def space(mca: str) -> tuple[Bound, ...]:
