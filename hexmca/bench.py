@@ -237,7 +237,7 @@ def bench_mpc_targets(**mca_kwargs) -> dict:
     and correlation, per rotational axis the fraction of the time its sensed
     rate error is above the canal threshold, raw (MPC output) and command
     limit violations, fallback steps."""
-    from hexmca.metrics import correlation, rmse, safety, workspace
+    from hexmca.metrics import score
     from hexmca.scenario.shipped import SHIPPED, load_shipped
 
     out = {}
@@ -248,15 +248,11 @@ def bench_mpc_targets(**mca_kwargs) -> dict:
             _log(f"{scen}: {name} ...")
             kw = mca_kwargs if name == "mpc" else {k: v for k, v in mca_kwargs.items() if k != "mpc_params"}
             res = simulate(build(name, **kw), sc)
-            row = {}
-            for c in "xyz":
-                row[f"sf_{c}_rmse"] = rmse(res[f"sf_{c}_vehicle"], res[f"sf_{c}_platform"])
-                row[f"sf_{c}_corr"] = correlation(res[f"sf_{c}_vehicle"], res[f"sf_{c}_platform"])
-            for axis, c in (("roll", "x"), ("pitch", "y"), ("yaw", "z")):
-                err = np.abs(res[f"av_{c}_vehicle"] - res[f"av_{c}_platform"])
-                row[f"av_{c}_above"] = float(np.mean(err > res.vestibular[axis].threshold))
-            row.update(raw_violations=workspace(res)["violations"],
-                       command_violations=safety(res)["command"]["violations"],
+            m = score(res)        # against the run's own per-axis thresholds, as hexmca compare scores it
+            row = {f"sf_{c}_{k}": m["full"][f"sf_{c}_{k}"] for c in "xyz" for k in ("rmse", "corr")}
+            row.update({f"av_{c}_above": m["perception"][f"av_{c}_above"] for c in "xyz"})
+            row.update(raw_violations=m["workspace"]["violations"],
+                       command_violations=m["safety"]["command"]["violations"],
                        fallback_steps=int(res["mpc_fallback"].sum()) if "mpc_fallback" in res else 0)
             rows[name] = row
         mpc_row, fuzzy_row = rows["mpc"], rows["adaptive_joint"]

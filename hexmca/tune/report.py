@@ -178,23 +178,21 @@ def evaluate_table(mca: str, kwargs: dict, scenarios: dict, geometry, base: dict
 
     base = dict(base or {})
     vest = {kw: base[kw] for kw in ("otolith_params", "canal_params") if kw in base}
-    default_kw = {k: v for k, v in base.items() if k in ("params", "fuzzy")}
+    if mca == "mpc":        # as the trials ran it: without OSQP's time limit
+        default_kw = to_kwargs(mca, {}, base)
+
+        def scored(sc, kw):
+            return score(run_mpc(sc, kw["mpc_params"], geometry, vest.get("otolith_params"),
+                                 vest.get("canal_params"), base))
+    else:
+        default_kw = {k: v for k, v in base.items() if k in ("params", "fuzzy")}
+
+        def scored(sc, kw):
+            return score(run(mca, sc, geometry=geometry, **vest, **kw))
     out = {}
     for role, scs in scenarios.items():
-        out[role] = {}
-        for sc in scs:
-            row = {}
-            if mca == "mpc":        # as the trials ran it: without OSQP's time limit
-                for label, mp in (("defaults", to_kwargs(mca, {}, base)["mpc_params"]),
-                                  ("tuned", kwargs["mpc_params"])):
-                    row[label] = score(run_mpc(sc, mp, geometry, vest.get("otolith_params"),
-                                               vest.get("canal_params"), base))
-                out[role][sc.name] = row
-                continue
-            for label, kw in (("defaults", default_kw), ("tuned", kwargs)):
-                res = run(mca, sc, geometry=geometry, **vest, **kw)
-                row[label] = score(res)
-            out[role][sc.name] = row
+        out[role] = {sc.name: {label: scored(sc, kw) for label, kw in (("defaults", default_kw), ("tuned", kwargs))}
+                     for sc in scs}
     return out
 
 
