@@ -289,20 +289,6 @@ def test_parameter_file_carries_the_mpc_params(tmp_path):
     assert "[fuzzy]" not in buf.getvalue() and params_file.load(out)["mpc_params"] == given
 
 
-@pytest.mark.parametrize("text, fragment", [
-    ("[mpc]\nmove_blocks = [1, 2]\n", "[mpc]: move_blocks must be positive integers summing to horizon=20"),
-    ("[mpc]\nforecast_tau = -1.0\n", "[mpc]: forecast_tau must be > 0"),
-    ("[mpc]\nmove_blocks = 3\n", "[mpc] move_blocks: must be a list"),
-    ("[mpc]\nmatrix_tol = 1.5\n", "[mpc]: matrix_tol must be in [0, 1)"),
-])
-def test_parameter_file_mpc_errors_name_the_key(text, fragment):
-    from hexmca import params_file
-
-    with pytest.raises(ValueError) as exc:
-        params_file.loads(text, source="p.toml")
-    assert fragment in str(exc.value) and str(exc.value).startswith("p.toml: ")
-
-
 @pytest.mark.parametrize("channels", [LONGITUDINAL, SIX_AXES])
 def test_references_are_the_reference_models_stage_by_stage(channels):
     """The precomputed reference maps against stepping the sampled reference

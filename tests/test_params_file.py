@@ -86,6 +86,10 @@ def test_mca_sections():
     ("[classical]\ntilt = 3\n", "[classical.tilt] must be a table"),
     ("[otolith]\ngain = nan\n", "[otolith]: gain must be finite"),
     ("[canal\n", "not valid TOML"),
+    ("[mpc]\nmove_blocks = [1, 2]\n", "[mpc]: move_blocks must be positive integers summing to horizon=20"),
+    ("[mpc]\nforecast_tau = -1.0\n", "[mpc]: forecast_tau must be > 0"),
+    ("[mpc]\nmove_blocks = 3\n", "[mpc] move_blocks: must be a list"),
+    ("[mpc]\nmatrix_tol = 1.5\n", "[mpc]: matrix_tol must be in [0, 1)"),
 ])
 def test_bad_files_name_the_key(text, fragment):
     with pytest.raises(ValueError) as exc:
