@@ -262,6 +262,8 @@ def _scenario_kinds(base, rng, cell):
     def huge_time():
         v = rng.choice(["1.3e308", "-1.3e308", "1.7976931348623157e308"])
         lines = [base[0], f"-1.3e308,{base[1].split(',', 1)[1]}", f"{v}," + base[2].split(",", 1)[1]]
+        if not v.startswith("-") and rng.random() < 0.5:   # a middle row: two steps near 1e308 (median overflows)
+            lines.insert(2, f"0,{base[2].split(',', 1)[1]}")
         return Case("huge time", _join(lines), "error", 3, "t")
 
     def short_scenario():
@@ -416,7 +418,7 @@ CLI_CASES = [
     # (command, file content): the promise of the command line on a bad file
     ("compare", "t,a_x,omega_y\n0,0," + "1" * 140_000 + "\n0.01,0,0\n"),           # field beyond csv's limit
     ("compare", "t,a_x,omega_y\n0,1,0\n0.00527,1,0\n"),                          # shorter than one step
-    ("compare", "t,a_x,omega_y\n-1.3e308,1,0\n1.3e308,1,0\n"),                   # times that overflow a step
+    ("compare", "t,a_x,omega_y\n-1.3e308,1,0\n0,1,0\n1.3e308,1,0\n"),                   # times that overflow a step
     ("ik", "x,y,z,roll,pitch,yaw\n0,536,463,0,0,0,0,0\n"),                        # unquoted decimal commas
     ("ik", "x,y,z,roll,pitch,yaw\n1e300,0,0,0,0,0\n"),                            # beyond any pose
 ]

@@ -200,7 +200,8 @@ def validate_arrays(t, accel, omega, source="scenario", dt: float | None = None,
     bad = np.flatnonzero(steps > max_gap)
     if bad.size:
         i = bad[0] + 1
-        ms = max_gap < np.median(steps) <= 1000 * max_gap      # every step long: milliseconds?
+        with np.errstate(over="ignore", invalid="ignore"):   # the median of two steps near 1e308 is their mean
+            ms = max_gap < np.median(steps) <= 1000 * max_gap  # every step long: milliseconds?
         hint = "; is t in ms? write its header as 't [ms]'" if ms else ""
         _fail(source, f"gap of {steps[i - 1]:.4g} s before t = {t[i]:.6g} (max {max_gap} s){hint}",
               i + 1 + line_offset, "t")
