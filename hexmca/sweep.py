@@ -4,8 +4,9 @@
 scenario or several) with a
 ``concurrent.futures.Executor``: a process pool (spawned workers) by default,
 or, unchanged, a Dask cluster's ``distributed.Client(...).get_executor()``.
-Each task builds the diagram of each of its sets, runs it with the fast
-engine and returns the Table III metrics; a chunk carries the scenario (and
+Each task runs each of its sets with the fast engine (the paper's MCAs on
+a diagram built once per worker and re-parameterised, any other set built
+in full) and returns the Table III metrics; a chunk carries the scenario (and
 its vehicle attitude, computed once) a single time, so only small objects
 cross process boundaries. Each set is scored against its own platform
 (``{"geometry": g}`` in a set; default: the default platform), as
@@ -69,9 +70,28 @@ def run(name: str, scenario: Scenario, **kwargs) -> MCAResult:
     return simulate(build(name, dt=dt, **kwargs), scenario)
 
 
+# what a re-parameterised template serves: the paper's MCAs on all six channels, sets that differ in these
+_TEMPLATE_MCAS = ("classical", "adaptive_cartesian", "adaptive_joint")
+_TEMPLATE_KEYS = {"params", "fuzzy", "geometry", "otolith_params", "canal_params", "dt"}
+
+
 def score_one(args) -> dict:
-    """(name, scenario, kwargs) -> metrics dict (see :func:`hexmca.metrics.score`)."""
+    """(name, scenario, kwargs) -> metrics dict (see :func:`hexmca.metrics.score`).
+    A set of the paper's MCAs that differs only in its washout, tilt, fuzzy,
+    platform, vestibular parameters or dt runs on a template built once per
+    process (:func:`hexmca.tune.reparam.template`: only the blocks its
+    parameters reach are rebuilt; the same outputs as a full build); any
+    other set is built in full."""
     name, scenario, kwargs = args
+    if name in _TEMPLATE_MCAS and set(kwargs) <= _TEMPLATE_KEYS and not (name == "classical" and "fuzzy" in kwargs):
+        from hexmca.platform import default_geometry
+        from hexmca.tune.reparam import template
+
+        kw = dict(kwargs)
+        dt = kw.pop("dt", DEFAULT_DT)
+        tp = template(name, kw.pop("geometry", None) or default_geometry(), kw.pop("otolith_params", None),
+                      kw.pop("canal_params", None), dt)
+        return score(tp.run(scenario, kw.pop("params", None), kw.pop("fuzzy", None)))
     return score(run(name, scenario, **kwargs))
 
 

@@ -101,3 +101,27 @@ def test_sweep_over_parameter_sets_and_scenarios(short):
     assert not same(got[0][0]["full"], got[0][1]["full"])
     with pytest.raises(ValueError, match="at least one scenario"):
         sweep("classical", sets, [], executor=ex)
+
+
+def test_templated_sets_score_as_full_builds(short):
+    """The sweep runs the paper's MCAs on a re-parameterised template; every
+    metric (every section of ``score``) equals a full build's, for washout,
+    fuzzy and platform changes, and a set the template does not serve
+    (``channels``) is built in full."""
+    from dataclasses import replace
+
+    from hexmca.parameters import FuzzyParams
+    from hexmca.platform import default_geometry
+    from hexmca.signals import SIX_AXES
+
+    g = default_geometry()
+    rig = type(g).from_dict({**g.to_dict(), "neutral_height": g.neutral_height + 0.05})
+    cases = [("adaptive_joint", {"fuzzy": replace(FuzzyParams(), scale_translational=0.08), **_longitudinal(4.0)}),
+             ("classical", {"geometry": rig}),
+             ("classical", {"channels": SIX_AXES})]
+    with ThreadPoolExecutor(1) as ex:
+        for name, kw in cases:
+            got = sweep(name, [kw], short, executor=ex)[0]
+            assert same(got, score(run(name, short, **kw))), (name, kw)
+    assert not same(sweep("classical", [{"geometry": rig}], short, executor=ThreadPoolExecutor(1))[0]["workspace"],
+                    score(run("classical", short))["workspace"])

@@ -28,7 +28,8 @@ def _phases(mca: str, scenario, params, fuzzy, repeats: int) -> dict:
     from hexmca.mca.simulate import scenario_inputs
     from hexmca.metrics import score
     from hexmca.platform import default_geometry
-    from hexmca.tune.objective import _margins_cached, channel_margins, template
+    from hexmca.tune.objective import _margins_cached, channel_margins
+    from hexmca.tune.reparam import template
 
     tp = template(mca, default_geometry(), None, None, scenario.dt)
     u = scenario_inputs(scenario, tp.diagram)
@@ -72,7 +73,7 @@ def _template_chunk(args) -> list:
     without them), by the tuning's template (one per worker)."""
     from hexmca.metrics import score
     from hexmca.platform import default_geometry
-    from hexmca.tune.objective import template
+    from hexmca.tune.reparam import template
 
     scenario, chunk, with_metrics = args
     tp = template("classical", default_geometry(), None, None, scenario.dt)

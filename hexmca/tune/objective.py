@@ -41,16 +41,14 @@ comparable and ``max(constraints) <= 0`` means feasible.
 from __future__ import annotations
 
 import functools
-import json
 import math
 import time
-from collections.abc import Mapping
 
 import numpy as np
 
 from hexmca.metrics import score
 from hexmca.signals import ROTATIONAL, SIX_AXES, TRANSLATIONAL
-from hexmca.tune.reparam import Template
+from hexmca.tune.reparam import template
 from hexmca.tune.space import TILT_ACCEL_PERCEPTION, TILT_RATE_PERCEPTION, to_kwargs
 
 COSTS = ("sf", "av")
@@ -72,24 +70,6 @@ SUMMARY = (("full", "sf_x_rmse"), ("full", "sf_x_corr"), ("full", "av_y_rmse"), 
            ("perception", "pitch_hf_rms_deg"),
            ("workspace", "leg_stroke_peak"), ("workspace", "joint_angle_peak"),
            ("workspace", "leg_speed_peak"), ("workspace", "leg_accel_peak"), ("workspace", "violations"))
-
-_TEMPLATES: dict = {}
-
-
-def _frozen(x):
-    """A hashable stand-in for vestibular parameters (a record, a mapping per axis or None)."""
-    return tuple(sorted(x.items())) if isinstance(x, Mapping) else x
-
-
-def template(mca: str, geometry, otolith_params, canal_params, dt: float) -> Template:
-    """A :class:`Template` per MCA, platform, vestibular models and dt, kept
-    for the process's life (a worker builds each once)."""
-    key = (mca, json.dumps(geometry.to_dict(), sort_keys=True), _frozen(otolith_params), _frozen(canal_params),
-           dt)
-    if key not in _TEMPLATES:
-        _TEMPLATES[key] = Template(mca, geometry, otolith_params, canal_params, dt)
-    return _TEMPLATES[key]
-
 
 def channel_margins(params, fuzzy, vestibular: dict, dt) -> list:
     """:func:`hexmca.loops.loop_margins` of every channel's fuzzy loop, with

@@ -19,6 +19,8 @@ tests/test_tune.py checks that it gives the outputs of a full build.
 from __future__ import annotations
 
 import copy
+import json
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -125,3 +127,21 @@ class Template:
         signals = {n: u[i] for i, n in enumerate(view.input_labels)}
         signals.update({n: y[i] for i, n in enumerate(view.output_labels)})
         return MCAResult(self.name, scenario.t, signals, None, self.geometry, self.vestibular)
+
+
+_TEMPLATES: dict = {}
+
+
+def _frozen(x):
+    """A hashable stand-in for vestibular parameters (a record, a mapping per axis or None)."""
+    return tuple(sorted(x.items())) if isinstance(x, Mapping) else x
+
+
+def template(mca: str, geometry, otolith_params, canal_params, dt: float) -> Template:
+    """A :class:`Template` per MCA, platform, vestibular models and dt, kept
+    for the process's life (a worker builds each once)."""
+    key = (mca, json.dumps(geometry.to_dict(), sort_keys=True), _frozen(otolith_params), _frozen(canal_params),
+           dt)
+    if key not in _TEMPLATES:
+        _TEMPLATES[key] = Template(mca, geometry, otolith_params, canal_params, dt)
+    return _TEMPLATES[key]
