@@ -6,10 +6,11 @@ every channel (as a trial runs them), in one process: each phase of a trial (the
 re-parameterised diagram and its compilation, the simulation, the metrics of
 :func:`hexmca.metrics.score`, the loop margins of the adaptive MCAs), the best
 of ``repeats``; trials per second of the whole trial. The sweep: ``sweep_sets``
-classical parameter sets on a process pool of every core, once with
-:func:`hexmca.sweep.sweep` (a full build per set) and once with the tuning's
-re-parameterised template, each with the metrics, and by the template
-without the metrics (the simulations alone), each scaled to 1,000 sets.
+classical parameter sets on a process pool of every core, once with a full
+python-control build per set and once by :func:`hexmca.sweep.sweep` (the
+tuning's re-parameterised template), each with the metrics, and by the
+template without the metrics (the simulations alone), each scaled to 1,000
+sets.
 """
 from __future__ import annotations
 
@@ -68,17 +69,23 @@ def _random_classical_sets(count: int, seed: int = 0) -> list[dict]:
             for w in rng.uniform(2.0, 8.0, count)]
 
 
-def _template_chunk(args) -> list:
-    """(scenario, [kwargs, ...], with_metrics) -> metrics (or the peak |x|
-    without them), by the tuning's template (one per worker)."""
+def _build_chunk(args) -> list:
+    """(scenario, [kwargs, ...]) -> metrics, every set built in full with python-control."""
     from hexmca.metrics import score
+    from hexmca.sweep import run
+
+    scenario, chunk = args
+    return [score(run("classical", scenario, **kw)) for kw in chunk]
+
+
+def _simulation_chunk(args) -> list:
+    """(scenario, [kwargs, ...]) -> the peak |x| of each set's run by the
+    tuning's template (one per worker), no metrics."""
     from hexmca.platform import default_geometry
     from hexmca.tune.reparam import template
 
-    scenario, chunk, with_metrics = args
+    scenario, chunk = args
     tp = template("classical", default_geometry(), None, None, scenario.dt)
-    if with_metrics:
-        return [score(tp.run(scenario, kw["params"])) for kw in chunk]
     return [float(abs(tp.run(scenario, kw["params"])["x"]).max()) for kw in chunk]
 
 
@@ -102,24 +109,25 @@ def tune_bench(repeats: int = 3, sweep_sets: int = 60, log=None) -> dict:
     workers = os.cpu_count() or 1
     sets = _random_classical_sets(sweep_sets)
     scenario.vehicle_attitude()
+    size = max(1, math.ceil(len(sets) / (workers * 4)))
+    chunks = [sets[i:i + size] for i in range(0, len(sets), size)]
     with process_pool(workers) as pool:
-        list(pool.map(_template_chunk, [(scenario, sets[:1], True)] * workers))      # warm every worker
+        list(pool.map(_simulation_chunk, [(scenario, sets[:1])] * workers))      # warm every worker
+        sweep("classical", sets[:workers], scenario, executor=pool)
         if log:
             log(f"sweep: {sweep_sets} classical sets x {scenario.t[-1]:.0f} s, full builds, {workers} workers ...")
         t0 = time.perf_counter()
-        sweep("classical", sets, scenario, executor=pool)
+        list(pool.map(_build_chunk, [(scenario, c) for c in chunks]))
         full = time.perf_counter() - t0
         if log:
-            log("sweep: the same sets by the re-parameterised template ...")
-        size = max(1, math.ceil(len(sets) / (workers * 4)))
-        chunks = [sets[i:i + size] for i in range(0, len(sets), size)]
+            log("sweep: the same sets by hexmca.sweep.sweep (the re-parameterised template) ...")
         t0 = time.perf_counter()
-        list(pool.map(_template_chunk, [(scenario, c, True) for c in chunks]))
+        sweep("classical", sets, scenario, executor=pool)
         fast = time.perf_counter() - t0
         if log:
             log("sweep: the same sets by the template, simulation only (no metrics) ...")
         t0 = time.perf_counter()
-        list(pool.map(_template_chunk, [(scenario, c, False) for c in chunks]))
+        list(pool.map(_simulation_chunk, [(scenario, c) for c in chunks]))
         sim = time.perf_counter() - t0
     out["sweep"] = {"sets": sweep_sets, "workers": workers, "build_s": full, "template_s": fast,
                     "simulation_only_s": sim, "build_1000_s": full * 1000 / sweep_sets,
@@ -137,11 +145,11 @@ def format_bench(res: dict) -> str:
                                              (("build", 8), ("reparam", 9), ("compile", 9), ("simulate", 10),
                                               ("score", 8), ("margins", 9), ("trial", 8)))
                      + f"{m['trials_per_s']:>10.2f}")
-    lines.append("  build: the full python-control build a sweep makes per set (not part of a trial); "
+    lines.append("  build: a full python-control build per set (not part of a trial, nor of a sweep); "
                  "trial = reparam + compile + simulate + score + margins (one process)")
     s = res["sweep"]
     lines.append(f"  sweep: {s['sets']} classical sets x {res['scenario_seconds']:.0f} s on {s['workers']} workers, "
-                 f"with the metrics: full builds {s['build_s']:.1f} s, template {s['template_s']:.1f} s "
+                 f"with the metrics: full builds {s['build_s']:.1f} s, hexmca.sweep (template) {s['template_s']:.1f} s "
                  f"(1000 sets: {s['build_1000_s']:.0f} s and {s['template_1000_s']:.0f} s); "
                  f"template without the metrics {s['simulation_only_s']:.1f} s "
                  f"(1000 sets: {s['simulation_only_1000_s']:.0f} s)")
