@@ -88,10 +88,13 @@ def score_one(args) -> dict:
         from hexmca.tune.reparam import template
 
         kw = dict(kwargs)
-        dt = kw.pop("dt", DEFAULT_DT)
-        tp = template(name, kw.pop("geometry", None) or default_geometry(), kw.pop("otolith_params", None),
-                      kw.pop("canal_params", None), dt)
-        return score(tp.run(scenario, kw.pop("params", None), kw.pop("fuzzy", None)))
+        try:
+            tp = template(name, kw.get("geometry") or default_geometry(), kw.get("otolith_params"),
+                          kw.get("canal_params"), kw.get("dt", DEFAULT_DT))
+        except TypeError:       # vestibular parameters that cannot key a template (unhashable): build in full
+            tp = None
+        if tp is not None:
+            return score(tp.run(scenario, kw.get("params"), kw.get("fuzzy")))
     return score(run(name, scenario, **kwargs))
 
 
