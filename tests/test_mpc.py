@@ -331,9 +331,9 @@ def test_rows_of_one_leg_of_each_mirrored_pair():
 
 def test_kept_matrix_rows_stay_exact_at_their_linearisation_poses():
     """matrix_tol: a small move of the linearisation poses keeps OSQP's matrix
-    (changed False, the same values), and the joint-space rows' bounds still
-    hold the rows' exact values at those poses: at a state resting there, the
-    bounds equal those of rows linearised afresh."""
+    (changed False, the same values), and the joint-space rows are still exact
+    at those poses: at a state resting there (no input), each row's distance to
+    its bounds equals that of the rows linearised afresh."""
     ctrl = MPCController(MPCParams(time_limit=None))
     refs = np.zeros((ctrl.n, 2))
     pose0 = np.array([0.05, -0.04])
@@ -350,11 +350,14 @@ def test_kept_matrix_rows_stay_exact_at_their_linearisation_poses():
     fresh = MPCController(MPCParams(time_limit=None))
     a2, lo2, hi2, _ = fresh.constraints(x1, lin1, refs)
     assert not np.allclose(ctrl.values(a2), ctrl.values(a1), rtol=0, atol=1e-9)   # the gradients did change
-    # the leg-length, stopping, speed and passive-joint rows of every block
+    # the leg-length, stopping, speed and passive-joint rows of every block, at the plan that
+    # rests at pose1: no input, no slack, the lifted states (positions, rates) at rest there
     m, nl = ctrl.m, ctrl._legs.size
     rows = (ctrl.ns + 2 * np.arange(m)[:, None] * ctrl._px + np.arange(2 * 5 * nl)[None]).ravel()
-    np.testing.assert_allclose(lo1[rows], lo2[rows], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(hi1[rows], hi2[rows], rtol=0, atol=1e-12)
+    z = np.zeros(ctrl.nz)
+    z[ctrl._v_of[:, :ctrl.nd]] = pose1
+    np.testing.assert_allclose(lo1[rows] - a1[rows] @ z, lo2[rows] - a2[rows] @ z, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(hi1[rows] - a1[rows] @ z, hi2[rows] - a2[rows] @ z, rtol=0, atol=1e-12)
     assert ctrl.constraints(x1, lin1 + [0.05, 0.05, 0, 0], refs, keep_tol=0.05)[3]
 
 

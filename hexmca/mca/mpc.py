@@ -276,6 +276,14 @@ def _zoh(a, b, dt):
     return e[:n, :n], e[:n, n:]
 
 
+def _structural(arr, rel=1e-12):
+    """``arr`` with the entries below ``rel`` of its largest set to zero: products of
+    the sampled model whose zeros are structural come out of ``expm`` as rounding."""
+    if arr.size == 0:
+        return arr
+    return np.where(np.abs(arr) > rel * np.max(np.abs(arr)), arr, 0.0)
+
+
 def _ss(tf):
     s = ct.ss(tf)
     return np.asarray(s.A), np.asarray(s.B), np.asarray(s.C), np.asarray(s.D)
@@ -433,7 +441,12 @@ class MPCController:
         # for its perception rows (tilt, sensed rate), so that a cue the platform cannot give
         # never loosens a joint-space limit
         self.ns = 2 * self.m
-        self.nz = self.nU + self.ns
+        # then the lifted states: the positions and rates of the dofs at the end of each block,
+        # tied to the inputs by equality rows; the joint-space rows are written over them, a few
+        # entries each instead of one per input block so far (a sparser factorisation)
+        self._pv = np.concatenate([np.arange(nd) * 2, np.arange(nd) * 2 + 1])    # model.pos, model.vel
+        self.nv = 2 * nd * self.m
+        self.nz = self.nU + self.ns + self.nv
         self.trans = np.array([AXES.index(d) < 3 for d in cues.dofs])
         # condensed prediction x_k = Sx_k x0 + Su_k U, k = 1..N
         self.sx = np.empty((n, nx, nx))
@@ -484,7 +497,8 @@ class MPCController:
         big[:self.nU, :self.nU] = COST_SCALE * 0.5 * (h + h.T)
         # a quadratic term on the scaled slacks as well (keeps the L1 penalty exact: it adds
         # nothing at zero violation) speeds ADMM up on the degenerate rows
-        big[self.nU:, self.nU:] = SLACK_QUADRATIC * np.eye(self.ns)
+        sl = slice(self.nU, self.nU + self.ns)
+        big[sl, sl] = SLACK_QUADRATIC * np.eye(self.ns)
         self.P = sp.triu(sp.csc_matrix(big), format="csc")
         self._qy = p.step * (wy @ cy)        # the reference's term: -x_k^T qy^T r_k
         self._q0 = np.zeros(self.nz)
@@ -492,7 +506,7 @@ class MPCController:
         # its cost is sigma_j and its dual stays of order 1 (a raw penalty of 1e2..1e3 needs
         # thousands of ADMM iterations to build up the multipliers)
         self._kappa = np.tile(p.soft_penalty * np.asarray(p.move_blocks, float) * p.step, 2)
-        self._q0[self.nU:] = 1.0
+        self._q0[self.nU:self.nU + self.ns] = 1.0
         self._kappa = self._kappa * COST_SCALE
 
     def q_vector(self, x0, refs, u_prev):
@@ -538,24 +552,7 @@ class MPCController:
         self._u_groups = [("accel", nl)]
         self._px = sum(per for _, per in self._x_groups)
         self._pu = sum(per for _, per in self._u_groups)
-        ns = self.ns
-        rows, cols = [np.arange(ns)], [self.nU + np.arange(ns)]      # slacks >= 0
-        count = ns
-        self._nphys = 5 * nl            # the x rows of a block that are joint-space rows; then perception
-        for per, kind in ((self._px, "x"), (self._pu, "u")):
-            for j in range(m):
-                # the state at the end of block j depends on the blocks up to j; an input row on block j's only
-                ucols = np.arange(nd * (j + 1)) if kind == "x" else nd * j + np.arange(nd)
-                phys = per if kind == "u" else self._nphys
-                for n_rows, slack in ((phys, self.nU + j), (per - phys, self.nU + m + j)):
-                    c = np.concatenate([ucols, [slack]])
-                    r = count + np.arange(2 * n_rows)
-                    rows.append(np.repeat(r, c.size))
-                    cols.append(np.tile(c, r.size))
-                    count += 2 * n_rows
-        r, c = np.concatenate(rows), np.concatenate(cols)
-        self._rows, self._cols = r, c
-        self.n_con = count
+        self._nphys = ph = 5 * nl       # the x rows of a block that are joint-space rows; then perception
         # the stages the rows are checked at: x rows at the ends of the blocks, input rows at
         # their starts; the linearisation is needed there only
         xs, us = self._xst + 1, self._ust
@@ -564,11 +561,49 @@ class MPCController:
         self._at_u = np.searchsorted(self._lin_stages, us)
         self._sx_chk, self._su_chk = self.sx[self._xst], self.su[self._xst]
         self._used = None        # the row coefficients of the matrix OSQP holds
+        self._build_row_constants()
+        # the lifted states v_j = Sx_j x0 + Su_j U (positions and rates at the end of block j) and
+        # the perception rows (linear, constant) over the inputs: their structural entries only
+        # (a dof's position and rate depend on its own inputs, a tilt axis's rows on its own)
+        self._su_pv = _structural(self._su_chk[:, self._pv])                # (M, 2 nd, nU)
+        self._perc_u = _structural(self._cx0[:, ph:] @ self._su_chk)        # (M, Px - ph, nU)
+        ns, nU, v0, nd2 = self.ns, self.nU, self.nU + self.ns, 2 * nd
+        rows, cols = [np.arange(ns)], [nU + np.arange(ns)]      # slacks >= 0
+        count = ns
+
+        def add(c, sides=2):
+            nonlocal count
+            for _ in range(sides):
+                rows.append(np.full(c.size, count))
+                cols.append(c)
+                count += 1
+
+        # the joint-space x rows over the lifted state of their block: leg lengths and the passive
+        # joints over the positions, the stopping distances over positions and rates, the speeds
+        # over the rates
+        pos_c, vel_c, both = np.arange(nd), nd + np.arange(nd), np.arange(nd2)
+        over = [pos_c] * nl + [both] * nl + [vel_c] * nl + [pos_c] * (2 * nl)
+        for j in range(m):
+            for i in range(ph):
+                add(np.append(v0 + nd2 * j + over[i], nU + j))
+            for i in range(self._px - ph):
+                add(np.append(np.flatnonzero(self._perc_u[j, i]), nU + m + j))
+        for j in range(m):           # the input rows: block j's inputs
+            for _ in range(self._pu):
+                add(np.append(nd * j + np.arange(nd), nU + j))
+        self._n_ineq = count
+        for j in range(m):           # the lifted states' equality rows: v_j - Su_j U = Sx_j x0
+            for i in range(nd2):
+                add(np.append(np.flatnonzero(self._su_pv[j, i]), v0 + nd2 * j + i), sides=1)
+        r, c = np.concatenate(rows), np.concatenate(cols)
+        self._rows, self._cols = r, c
+        self.n_con = count
+        # the lifted states' entries in the x rows and the equality rows (dense indices)
+        self._v_of = v0 + nd2 * np.arange(m)[:, None] + np.arange(nd2)[None]       # (M, 2 nd)
         # the joint-space rows (leg length, stopping, speed, passive joints; leg acceleration)
         px_phys = np.zeros((m, self._px, 2), bool)
         px_phys[:, :self._nphys] = True
         self._phys_rows = self.ns + np.flatnonzero(np.concatenate([px_phys.ravel(), np.ones(2 * m * self._pu, bool)]))
-        self._build_row_constants()
         self._build_pattern()
 
     def _build_pattern(self):
@@ -731,34 +766,43 @@ class MPCController:
                 cx, cu_, changed = ox, ou, False
         if changed:
             self._used = (cx, cu_)
-        # condensed: x_k = free_k + Su_k U
+        # the joint-space rows over the lifted states v (g0 + c (v - xbar)); the perception rows
+        # condensed, over the inputs (x_k = free_k + Su_k U)
+        ns, ph, blk = self.ns, self._nphys, np.arange(m)
         free = self._sx_chk @ x0
-        row_u = cx @ self._su_chk                                                    # (M, Px, nU)
-        shift = g0 + (cx @ (free - xbar)[..., None])[..., 0]
+        shift = np.empty((m, self._px))
+        shift[:, :ph] = g0[:, :ph] - (cx[:, :ph] @ xbar[..., None])[..., 0]
+        shift[:, ph:] = g0[:, ph:] + (cx[:, ph:] @ (free - xbar)[..., None])[..., 0]
         a = np.zeros((self.n_con, self.nz))
         lo, hi = np.empty(self.n_con), np.empty(self.n_con)
-        ns, ph, blk = self.ns, self._nphys, np.arange(m)
         a[np.arange(ns), self.nU + np.arange(ns)] = 1.0
         lo[:ns], hi[:ns] = 0.0, inf
         inv_k = 1.0 / self._kappa
         ox_ = ns + 2 * m * self._px
         ax = a[ns:ox_].reshape(m, self._px, 2, self.nz)
-        ax[:, :, 0, :self.nU], ax[:, :, 1, :self.nU] = row_u, row_u
+        cv = cx[:, :ph][..., self._pv]                                               # (M, ph, 2 nd)
+        for j in range(m):
+            ax[j, :ph, 0, self._v_of[j]] = ax[j, :ph, 1, self._v_of[j]] = cv[j].T
+        ax[:, ph:, 0, :self.nU] = ax[:, ph:, 1, :self.nU] = self._perc_u
         for side, sign in ((0, 1.0), (1, -1.0)):
             ax[blk, :ph, side, self.nU + blk] = sign * inv_k[:m, None]
             ax[blk, ph:, side, self.nU + m + blk] = sign * inv_k[m:, None]
         lx, hx = lo[ns:ox_].reshape(m, self._px, 2), hi[ns:ox_].reshape(m, self._px, 2)
         lx[..., 0], hx[..., 0] = blo - shift, inf
         lx[..., 1], hx[..., 1] = -inf, bhi - shift
-        au = a[ox_:].reshape(m, self._pu, 2, self.nz)
+        au = a[ox_:self._n_ineq].reshape(m, self._pu, 2, self.nz)
         for j in range(m):
             au[j, :, 0, nd * j:nd * j + nd] = cu_[j]
             au[j, :, 1, nd * j:nd * j + nd] = cu_[j]
         au[blk, :, 0, self.nU + blk] = inv_k[:m, None]
         au[blk, :, 1, self.nU + blk] = -inv_k[:m, None]
-        lu, hu = lo[ox_:].reshape(m, self._pu, 2), hi[ox_:].reshape(m, self._pu, 2)
+        lu, hu = lo[ox_:self._n_ineq].reshape(m, self._pu, 2), hi[ox_:self._n_ineq].reshape(m, self._pu, 2)
         lu[..., 0], hu[..., 0] = -1.0 - gu0, inf
         lu[..., 1], hu[..., 1] = -inf, 1.0 - gu0
+        ae = a[self._n_ineq:].reshape(m, 2 * nd, self.nz)       # v_j - Su_j U = Sx_j x0
+        ae[:, :, :self.nU] = -self._su_pv
+        ae.reshape(-1, self.nz)[np.arange(self.nv), self._v_of.ravel()] = 1.0
+        lo[self._n_ineq:] = hi[self._n_ineq:] = free[:, self._pv].ravel()
         return a, lo, hi, changed
 
     # --------------------------------------------------------- reference
@@ -861,8 +905,9 @@ class MPCController:
         if ok:
             # a plan beyond a limit by more than max_violation (of the limit), slack aside, is
             # no plan (an iterate far from converged can have a small residual and be huge)
-            r = self._phys_rows
-            rows = a[r, :self.nU] @ res.x[:self.nU]
+            r, x = self._phys_rows, res.x.copy()
+            x[self.nU:self.nU + self.ns] = 0.0
+            rows = a[r] @ x
             ok = bool(np.max(np.maximum(lo[r] - rows, rows - hi[r])) <= self.p.max_violation)
         self.stats.append((el, status, res.info.iter, changed, warm is None, cpu))
         last = (res.x, res.y) if np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.y)) else None
