@@ -80,7 +80,8 @@ def test_perception_rows_have_their_own_slack():
     assert ctrl._px == 5 * nl + 3 * 2           # joint-space rows, tilt rate and acceleration, sensed rate
     rng = np.random.default_rng(5)
     lin = np.column_stack([rng.normal(size=(ctrl.n + 1, 6)) * 0.02, np.zeros((ctrl.n + 1, 6))])
-    a, _, _, _ = ctrl.constraints(np.zeros(ctrl.nx), lin, np.zeros((ctrl.n, 6)))
+    ctrl.constraints(np.zeros(ctrl.nx), lin, np.zeros((ctrl.n, 6)))
+    a = ctrl._fill(*ctrl._used)         # every row written out, the free ones too
     x_rows = a[ctrl.ns:ctrl.ns + 2 * m * ctrl._px].reshape(m, ctrl._px, 2, ctrl.nz)
     for j in range(m):
         joint, perception = x_rows[j, :5 * nl], x_rows[j, 5 * nl:]
@@ -233,18 +234,31 @@ def test_constraint_rows_fit_the_fixed_sparsity_pattern(channels):
     x0 = rng.normal(size=ctrl.nx) * 0.05
     lin = ctrl.n + 1
     lin_poses = np.column_stack([rng.normal(size=(lin, ctrl.nd)) * 0.05, rng.normal(size=(lin, ctrl.nd)) * 0.1])
-    a, lo, hi, changed = ctrl.constraints(x0, lin_poses, rng.normal(size=(ctrl.n, len(channels))) * 0.1)
+    vals, lo, hi, changed = ctrl.constraints(x0, lin_poses, rng.normal(size=(ctrl.n, len(channels))) * 0.1)
     assert changed
+    # the rows as written out whole (every entry, the constant ones too) lie in the pattern
+    # and are the values OSQP gets
+    cv, cu_ = ctrl._used
+    a = ctrl._fill(cv, cu_)
     mask = np.zeros_like(a, dtype=bool)
     mask[ctrl._rows, ctrl._cols] = True
     assert not np.any(a[~mask]) and np.count_nonzero(a) > 0.5 * mask.sum()
+    np.testing.assert_array_equal(ctrl.dense(vals)[ctrl._keep], a[ctrl._keep])
     assert np.all(lo <= hi)
     # OSQP gets every row but the free ones (the passive joints' upper sides)
     free = np.setdiff1d(np.arange(ctrl.n_con), ctrl._keep)
     assert free.size == 2 * ctrl._legs.size * ctrl.m
     assert np.all(np.isneginf(lo[free]) & np.isposinf(hi[free]))
     assert np.all(np.isfinite(lo[ctrl._keep]) | np.isfinite(hi[ctrl._keep]))
-    np.testing.assert_array_equal(ctrl.matrix(a).toarray(), a[ctrl._keep])
+    np.testing.assert_array_equal(ctrl.matrix(vals).toarray(), a[ctrl._keep])
+    # the lifted states' equality rows: a plan's positions and rates at the ends of the blocks
+    # (the condensed prediction) satisfy them
+    z = np.zeros(ctrl.nz)
+    z[:ctrl.nU] = rng.normal(size=ctrl.nU)
+    z[ctrl._v_of] = ctrl.predict(x0, z)[ctrl._xst][:, ctrl._pv]
+    eq = np.arange(ctrl._n_ineq, ctrl.n_con)
+    np.testing.assert_allclose(a[eq] @ z, lo[eq], rtol=0, atol=1e-12)
+    assert np.array_equal(lo[eq], hi[eq])
 
 
 def test_causal_mpc_does_not_see_the_future_and_preview_does():
@@ -346,16 +360,17 @@ def test_kept_matrix_rows_stay_exact_at_their_linearisation_poses():
     x1[ctrl.model.pos] = pose1              # at rest at the new poses (the tilt states off: rows below use pos only)
     lin1 = np.tile(np.concatenate([pose1, [0.0, 0.0]]), (ctrl.n + 1, 1))
     a1, lo1, hi1, changed = ctrl.constraints(x1, lin1, refs, keep_tol=0.05)
-    assert not changed and np.array_equal(ctrl.values(a1), ctrl.values(a0))
+    assert not changed and np.array_equal(a1, a0)
     fresh = MPCController(MPCParams(time_limit=None))
     a2, lo2, hi2, _ = fresh.constraints(x1, lin1, refs)
-    assert not np.allclose(ctrl.values(a2), ctrl.values(a1), rtol=0, atol=1e-9)   # the gradients did change
+    assert not np.allclose(a2, a1, rtol=0, atol=1e-9)   # the gradients did change
     # the leg-length, stopping, speed and passive-joint rows of every block, at the plan that
     # rests at pose1: no input, no slack, the lifted states (positions, rates) at rest there
     m, nl = ctrl.m, ctrl._legs.size
     rows = (ctrl.ns + 2 * np.arange(m)[:, None] * ctrl._px + np.arange(2 * 5 * nl)[None]).ravel()
     z = np.zeros(ctrl.nz)
     z[ctrl._v_of[:, :ctrl.nd]] = pose1
+    a1, a2 = ctrl.dense(a1), fresh.dense(a2)
     np.testing.assert_allclose(lo1[rows] - a1[rows] @ z, lo2[rows] - a2[rows] @ z, rtol=0, atol=1e-12)
     np.testing.assert_allclose(hi1[rows] - a1[rows] @ z, hi2[rows] - a2[rows] @ z, rtol=0, atol=1e-12)
     assert ctrl.constraints(x1, lin1 + [0.05, 0.05, 0, 0], refs, keep_tol=0.05)[3]

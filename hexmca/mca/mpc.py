@@ -87,6 +87,8 @@ from scipy.linalg import expm
 from hexmca._validation import check_nonnegative, check_positive
 from hexmca.blocks.vestibular import canal_tf, otolith_tf
 from hexmca.conventions import G
+from hexmca.kernels._common import _jit
+from hexmca.kernels.geometry import ik_pose
 from hexmca.parameters import CanalParams, ClassicalParams, OtolithParams, SafetyParams, _Params
 from hexmca.platform import AXES, PlatformGeometry, default_geometry, inverse_kinematics
 from hexmca.signals import ROTATIONAL, SIX_AXES, TRANSLATIONAL, check_channels, names, vehicle_inputs
@@ -398,6 +400,48 @@ def reference_model(cues: Cues, otolith_p=OtolithParams(), canal_p=CanalParams()
     return a, b, c, d
 
 
+@_jit
+def _linearise_legs(geo, index, legs, lin, h, hv, ln, lg, cu, gu, cl, gl, curv, ws, dirs, pose):
+    """The kernel of :meth:`MPCController._linearise`: per stage s of ``lin`` (S, 2 nd:
+    the moved dofs' pose, then their rates; ``index``: their axes), for the legs ``legs``,
+    the leg length ``ln``, the cos of the upper and lower passive-joint angles ``cu``, ``cl``
+    (S, legs), their gradients over the dofs ``lg``, ``gu``, ``gl`` (S, legs, nd; central
+    differences of step ``h``) and ``curv``, rate^T (d2 l / dq2) rate (S, legs; central
+    differences of step ``hv`` along the rates). ``ws`` (6, 6), ``dirs`` (6, 3), ``pose`` (6,):
+    scratch, ``pose`` zero on entry."""
+    nd = index.size
+    for s in range(lin.shape[0]):
+        for d in range(nd):
+            pose[index[d]] = lin[s, d]
+        ik_pose(geo, pose, ws[0], ws[1], ws[2], dirs)
+        for i in range(legs.size):
+            ln[s, i] = ws[0, legs[i]]
+            cu[s, i] = math.cos(ws[1, legs[i]])
+            cl[s, i] = math.cos(ws[2, legs[i]])
+        for d in range(nd):
+            q = lin[s, d]
+            pose[index[d]] = q + h
+            ik_pose(geo, pose, ws[0], ws[1], ws[2], dirs)
+            pose[index[d]] = q - h
+            ik_pose(geo, pose, ws[3], ws[4], ws[5], dirs)
+            pose[index[d]] = q
+            for i in range(legs.size):
+                k = legs[i]
+                lg[s, i, d] = (ws[0, k] - ws[3, k]) / (2 * h)
+                gu[s, i, d] = (math.cos(ws[1, k]) - math.cos(ws[4, k])) / (2 * h)
+                gl[s, i, d] = (math.cos(ws[2, k]) - math.cos(ws[5, k])) / (2 * h)
+        for d in range(nd):
+            pose[index[d]] = lin[s, d] + hv * lin[s, nd + d]
+        ik_pose(geo, pose, ws[3], ws[4], ws[5], dirs)
+        for d in range(nd):
+            pose[index[d]] = lin[s, d] - hv * lin[s, nd + d]
+        ik_pose(geo, pose, ws[0], ws[4], ws[5], dirs)
+        for d in range(nd):
+            pose[index[d]] = 0.0
+        for i in range(legs.size):
+            curv[s, i] = (ws[3, legs[i]] - 2 * ln[s, i] + ws[0, legs[i]]) / hv**2
+
+
 class MPCController:
     """The QP of the MPC MCA (see the module doc): :meth:`solve` plans from a
     model state, the reference state and input, and the previous input."""
@@ -600,10 +644,6 @@ class MPCController:
         self.n_con = count
         # the lifted states' entries in the x rows and the equality rows (dense indices)
         self._v_of = v0 + nd2 * np.arange(m)[:, None] + np.arange(nd2)[None]       # (M, 2 nd)
-        # the joint-space rows (leg length, stopping, speed, passive joints; leg acceleration)
-        px_phys = np.zeros((m, self._px, 2), bool)
-        px_phys[:, :self._nphys] = True
-        self._phys_rows = self.ns + np.flatnonzero(np.concatenate([px_phys.ravel(), np.ones(2 * m * self._pu, bool)]))
         self._build_pattern()
 
     def _build_pattern(self):
@@ -630,6 +670,17 @@ class MPCController:
         perm = (mat.data - 1).astype(np.int64)
         self._flat = (self._rows[sel] * self.nz + c)[perm]     # dense (row, col) of each CSC value
         self._csc = (mat.indices.copy(), mat.indptr.copy(), mat.shape)
+        # the values: the constant ones, then where the joint-space rows' and the input rows'
+        # entries go (labels through the dense layout)
+        nd, m, ph, nl = self.nd, self.m, self._nphys, self._legs.size
+        self._vals0 = self._fill(np.zeros((m, ph, 2 * nd)), np.zeros((m, nl, nd))).ravel()[self._flat]
+        for name, shape in (("cv", (m, ph, 2 * nd)), ("cu", (m, nl, nd))):
+            labels = np.arange(1.0, 1.0 + math.prod(shape)).reshape(shape)
+            zero = np.zeros((m, nl, nd)) if name == "cv" else np.zeros((m, ph, 2 * nd))
+            lab = self._fill(*((labels, zero) if name == "cv" else (zero, labels)), constants=False).ravel()[self._flat]
+            at = np.flatnonzero(lab)
+            setattr(self, f"_at_{name}", at)
+            setattr(self, f"_src_{name}", (lab[at] - 1).astype(np.int64))
 
     def _build_row_constants(self):
         """The normalisations, the bounds of the x rows, and the coefficients of
@@ -667,54 +718,37 @@ class MPCController:
         k["tc"] = np.inf if p.perception is None else p.perception
         self._row_k, self._cx0, self._blo0, self._bhi0 = k, cx, blo, bhi
 
-    def values(self, dense):
-        """The constraint matrix's values in OSQP's (CSC) order, of dense rows ``dense``
-        (:meth:`constraints`' layout; the free rows are left out)."""
-        return dense.ravel()[self._flat]
-
-    def matrix(self, dense):
-        """The constraint matrix (CSC, fixed pattern, the free rows left out) of dense rows ``dense``."""
+    def matrix(self, vals):
+        """The constraint matrix (CSC, fixed pattern, the free rows left out) of values ``vals``."""
         idx, ptr, shape = self._csc
-        return sp.csc_matrix((self.values(dense), idx, ptr), shape=shape)
+        return sp.csc_matrix((vals, idx, ptr), shape=shape)
 
     def _linearise(self, lin):
         """Leg lengths, cos of the passive-joint angles and their gradients
         over the moved dofs of the legs :attr:`_legs`, at the poses of ``lin``
         (S, 2 nd: poses and rates), by central differences; and the legs'
         acceleration at zero pose acceleration, ``rate^T (d2 l / dq2) rate`` (S, legs)."""
-        from hexmca.kernels.geometry import ik_poses, pack_geometry
+        from hexmca.kernels.geometry import pack_geometry
 
-        h, hv = 1e-6, 1e-3
-        nd = self.nd
-        poses, rates = lin[:, :nd], lin[:, nd:]
         if not np.all(np.isfinite(lin)):
             raise ValueError("linearisation poses and rates must be finite")
-        n = poses.shape[0]
-        # per pose: itself, +-h along each dof, +-hv along the rates
-        full = np.zeros((n, 3 + 2 * nd, 6))
-        full[:, :, self.index] = poses[:, None, :]
-        d = np.arange(nd)
-        full[:, 1 + 2 * d, self.index] += h
-        full[:, 2 + 2 * d, self.index] -= h
-        full[:, 1 + 2 * nd, self.index] += hv * rates
-        full[:, 2 + 2 * nd, self.index] -= hv * rates
-        if self._ik_buf is None or self._ik_buf[0].shape[0] != full.shape[0] * full.shape[1]:
-            k = full.shape[0] * full.shape[1]
+        nd, nl, n = self.nd, self._legs.size, lin.shape[0]
+        if self._ik_buf is None or self._ik_buf[0].shape[0] != n:
             self._ik_geo = pack_geometry(self.geometry)
-            self._ik_buf = (np.empty((k, 6)), np.empty((k, 6)), np.empty((k, 6)), np.empty((k, 6, 3)), np.empty(k))
-        ik_poses(self._ik_geo, full.reshape(-1, 6), *self._ik_buf)       # the IK kernel, buffers kept
-        lengths, upper, lower = (b.reshape(n, 3 + 2 * nd, 6)[..., self._legs] for b in self._ik_buf[:3])
-        curv = (lengths[:, 1 + 2 * nd] - 2 * lengths[:, 0] + lengths[:, 2 + 2 * nd]) / hv**2
-        out = []
-        for arr in (lengths, np.cos(upper), np.cos(lower)):
-            grad = (arr[:, 1:1 + 2 * nd:2] - arr[:, 2:2 + 2 * nd:2]) / (2 * h)       # (S, nd, legs)
-            out.append((arr[:, 0], grad.transpose(0, 2, 1)))     # (S, legs), (S, legs, nd)
-        return out, curv
+            self._ik_buf = (np.empty((n, nl)), np.empty((n, nl, nd)), np.empty((n, nl)), np.empty((n, nl, nd)),
+                            np.empty((n, nl)), np.empty((n, nl, nd)), np.empty((n, nl)), np.empty((6, 6)),
+                            np.empty((6, 3)), np.zeros(6))
+        ln, lg, cu, gu, cl, gl, curv = self._ik_buf[:7]
+        _linearise_legs(self._ik_geo, self.index, self._legs, np.ascontiguousarray(lin), 1e-6, 1e-3,
+                        *self._ik_buf)
+        return ((ln, lg), (cu, gu), (cl, gl)), curv
 
     def constraints(self, x0, lin_poses, refs, keep_tol=0.0):
-        """(dense A, l, u, changed) for initial state ``x0``, linearisation poses
+        """(values, l, u, changed) for initial state ``x0``, linearisation poses
         and rates ``lin_poses`` (N + 1, 2 nd; stage 0 is x0's) and the sensed
-        references ``refs`` (N, n_sensed) at stages 1..N.
+        references ``refs`` (N, n_sensed) at stages 1..N: the constraint
+        matrix's values in OSQP's order (:meth:`dense` gives the rows) and the
+        bounds of every row (the free ones too).
 
         Each joint-space row is its value at the linearisation pose plus its
         gradient times the distance from it. ``keep_tol`` > 0: where no row's
@@ -722,88 +756,113 @@ class MPCController:
         since the matrix last given to OSQP, that matrix's gradients are kept
         (the rows stay exact at the linearisation poses) and ``changed`` is
         False: OSQP then needs no new factorisation."""
-        nd, nx, m = self.nd, self.nx, self.m
+        nd, m, ph = self.nd, self.m, self._nphys
         k = self._row_k
         ((ln, lg), (cu, gu), (cl, gl)), curv = self._linearise(lin_poses[self._lin_stages])
         ix, iu = self._at_x, self._at_u
-        pos, vel = self.model.pos, self.model.vel
         nl = self._legs.size
         inf = np.inf
-        # x rows, each  g0 + c (x - xbar)  within [lo, hi]; xbar: the linearisation pose, zero rates;
-        # the rows after the joint-space ones are linear (constant c, g0 = c xbar)
-        xbar = np.zeros((m, nx))
-        xbar[:, pos] = lin_poses[self._xst + 1, :nd]
-        cx, g0 = self._cx0.copy(), np.zeros((m, self._px))
-        blo, bhi = self._blo0.copy(), self._bhi0.copy()
+        # joint-space x rows over the lifted state v_j (positions, then rates, of the end of
+        # block j), each  g0 + c (v - vbar)  within [lo, hi]; vbar: the linearisation pose, zero rates
+        pbar = lin_poses[self._xst + 1, :nd]
+        cv = np.zeros((m, ph, 2 * nd))
+        g0 = np.zeros((m, ph))
         jl = lg[ix] / k["hs"]
-        cx[:, 0:nl, pos] = jl                                   # length
-        cx[:, nl:2 * nl, pos] = jl                              # stopping distance
-        cx[:, nl:2 * nl, vel] = k["c_stop"] * jl
-        cx[:, 2 * nl:3 * nl, vel] = lg[ix] / k["vmax"]          # speed
-        cx[:, 3 * nl:4 * nl, pos] = gu[ix] / k["sc_u"]          # passive joints
-        cx[:, 4 * nl:5 * nl, pos] = gl[ix] / k["sc_l"]
+        cv[:, 0:nl, :nd] = jl                                   # length
+        cv[:, nl:2 * nl, :nd] = jl                              # stopping distance
+        cv[:, nl:2 * nl, nd:] = k["c_stop"] * jl
+        cv[:, 2 * nl:3 * nl, nd:] = lg[ix] / k["vmax"]          # speed
+        cv[:, 3 * nl:4 * nl, :nd] = gu[ix] / k["sc_u"]          # passive joints
+        cv[:, 4 * nl:5 * nl, :nd] = gl[ix] / k["sc_l"]
         g0[:, 0:nl] = g0[:, nl:2 * nl] = ln[ix] / k["hs"]
         g0[:, 3 * nl:4 * nl] = cu[ix] / k["sc_u"]
         g0[:, 4 * nl:5 * nl] = cl[ix] / k["sc_l"]
-        lin = slice(5 * nl, self._px)
-        g0[:, lin] = (self._cx0[:, lin] @ xbar[..., None])[..., 0]
-        pr = self._perceived
-        if pr.size:        # the sensed rate error within the canal threshold (perception)
-            no = len(self.cues.otolith)
-            r_av = refs[self._xst][:, no + pr] / self.canal_threshold[pr]
-            blo[:, -pr.size:], bhi[:, -pr.size:] = r_av - k["tc"], r_av + k["tc"]
         # input rows: the legs' acceleration  curv + J u  within [-1, 1]
         cu_, gu0 = lg[iu] / k["amax"], curv[iu] / k["amax"]                                   # (M, legs, nd), (M, legs)
         changed = True
         if keep_tol > 0 and self._used is not None:
-            ox, ou = self._used
+            ov, ou = self._used
 
             def close(new, old):
                 scale = np.max(np.abs(old), axis=-1, keepdims=True)
                 return np.all(np.abs(new - old) <= keep_tol * scale)
 
-            if close(cx, ox) and close(cu_, ou):
-                cx, cu_, changed = ox, ou, False
+            if close(cv, ov) and close(cu_, ou):
+                cv, cu_, changed = ov, ou, False
         if changed:
-            self._used = (cx, cu_)
-        # the joint-space rows over the lifted states v (g0 + c (v - xbar)); the perception rows
-        # condensed, over the inputs (x_k = free_k + Su_k U)
-        ns, ph, blk = self.ns, self._nphys, np.arange(m)
+            self._used = (cv, cu_)
+        vals = self._vals0.copy()
+        vals[self._at_cv] = cv.ravel()[self._src_cv]
+        vals[self._at_cu] = cu_.ravel()[self._src_cu]
+        # the bounds; the perception rows (linear, over the condensed state x_k = free_k + Su_k U)
+        # and the equality rows move with the free response
         free = self._sx_chk @ x0
+        blo, bhi = self._blo0.copy(), self._bhi0.copy()
+        pr = self._perceived
+        if pr.size:        # the sensed rate error within the canal threshold (perception)
+            no = len(self.cues.otolith)
+            r_av = refs[self._xst][:, no + pr] / self.canal_threshold[pr]
+            blo[:, -pr.size:], bhi[:, -pr.size:] = r_av - k["tc"], r_av + k["tc"]
         shift = np.empty((m, self._px))
-        shift[:, :ph] = g0[:, :ph] - (cx[:, :ph] @ xbar[..., None])[..., 0]
-        shift[:, ph:] = g0[:, ph:] + (cx[:, ph:] @ (free - xbar)[..., None])[..., 0]
-        a = np.zeros((self.n_con, self.nz))
+        shift[:, :ph] = g0 - (cv[..., :nd] @ pbar[..., None])[..., 0]
+        shift[:, ph:] = (self._cx0[:, ph:] @ free[..., None])[..., 0]
+        ns, ox_ = self.ns, self.ns + 2 * m * self._px
         lo, hi = np.empty(self.n_con), np.empty(self.n_con)
-        a[np.arange(ns), self.nU + np.arange(ns)] = 1.0
         lo[:ns], hi[:ns] = 0.0, inf
-        inv_k = 1.0 / self._kappa
-        ox_ = ns + 2 * m * self._px
-        ax = a[ns:ox_].reshape(m, self._px, 2, self.nz)
-        cv = cx[:, :ph][..., self._pv]                                               # (M, ph, 2 nd)
-        for j in range(m):
-            ax[j, :ph, 0, self._v_of[j]] = ax[j, :ph, 1, self._v_of[j]] = cv[j].T
-        ax[:, ph:, 0, :self.nU] = ax[:, ph:, 1, :self.nU] = self._perc_u
-        for side, sign in ((0, 1.0), (1, -1.0)):
-            ax[blk, :ph, side, self.nU + blk] = sign * inv_k[:m, None]
-            ax[blk, ph:, side, self.nU + m + blk] = sign * inv_k[m:, None]
         lx, hx = lo[ns:ox_].reshape(m, self._px, 2), hi[ns:ox_].reshape(m, self._px, 2)
         lx[..., 0], hx[..., 0] = blo - shift, inf
         lx[..., 1], hx[..., 1] = -inf, bhi - shift
-        au = a[ox_:self._n_ineq].reshape(m, self._pu, 2, self.nz)
-        for j in range(m):
-            au[j, :, 0, nd * j:nd * j + nd] = cu_[j]
-            au[j, :, 1, nd * j:nd * j + nd] = cu_[j]
-        au[blk, :, 0, self.nU + blk] = inv_k[:m, None]
-        au[blk, :, 1, self.nU + blk] = -inv_k[:m, None]
         lu, hu = lo[ox_:self._n_ineq].reshape(m, self._pu, 2), hi[ox_:self._n_ineq].reshape(m, self._pu, 2)
         lu[..., 0], hu[..., 0] = -1.0 - gu0, inf
         lu[..., 1], hu[..., 1] = -inf, 1.0 - gu0
-        ae = a[self._n_ineq:].reshape(m, 2 * nd, self.nz)       # v_j - Su_j U = Sx_j x0
-        ae[:, :, :self.nU] = -self._su_pv
-        ae.reshape(-1, self.nz)[np.arange(self.nv), self._v_of.ravel()] = 1.0
-        lo[self._n_ineq:] = hi[self._n_ineq:] = free[:, self._pv].ravel()
-        return a, lo, hi, changed
+        lo[self._n_ineq:] = hi[self._n_ineq:] = free[:, self._pv].ravel()      # v_j - Su_j U = Sx_j x0
+        return vals, lo, hi, changed
+
+    def _fill(self, cv, cu_, constants=True):
+        """Dense rows (n_con, nz) of :meth:`constraints`' layout: the joint-space x rows'
+        entries ``cv`` (M, ph, 2 nd) over the lifted states, the input rows' ``cu_``
+        (M, legs, nd), and (``constants``) the entries that do not change: the slacks', the
+        perception rows' over the inputs, the equality rows'."""
+        nd, m, ph, ns, nU = self.nd, self.m, self._nphys, self.ns, self.nU
+        blk = np.arange(m)
+        a = np.zeros((self.n_con, self.nz))
+        ox_ = ns + 2 * m * self._px
+        ax = a[ns:ox_].reshape(m, self._px, 2, self.nz)
+        au = a[ox_:self._n_ineq].reshape(m, self._pu, 2, self.nz)
+        for j in range(m):
+            ax[j, :ph, 0, self._v_of[j]] = ax[j, :ph, 1, self._v_of[j]] = cv[j].T
+            au[j, :, 0, nd * j:nd * j + nd] = au[j, :, 1, nd * j:nd * j + nd] = cu_[j]
+        if constants:
+            inv_k = 1.0 / self._kappa
+            a[np.arange(ns), nU + np.arange(ns)] = 1.0
+            ax[:, ph:, 0, :nU] = ax[:, ph:, 1, :nU] = self._perc_u
+            for side, sign in ((0, 1.0), (1, -1.0)):
+                ax[blk, :ph, side, nU + blk] = sign * inv_k[:m, None]
+                ax[blk, ph:, side, nU + m + blk] = sign * inv_k[m:, None]
+                au[blk, :, side, nU + blk] = sign * inv_k[:m, None]
+            ae = a[self._n_ineq:].reshape(m, 2 * nd, self.nz)
+            ae[:, :, :nU] = -self._su_pv
+            ae.reshape(-1, self.nz)[np.arange(self.nv), self._v_of.ravel()] = 1.0
+        return a
+
+    def dense(self, vals):
+        """The dense rows (n_con, nz) of constraint values ``vals`` (the free rows zero)."""
+        a = np.zeros(self.n_con * self.nz)
+        a[self._flat] = vals
+        return a.reshape(self.n_con, self.nz)
+
+    def _plan_violation(self, z, lo, hi):
+        """The largest excess of plan ``z``'s joint-space rows (slack aside; the gradients
+        of the matrix OSQP holds) over their bounds ``lo``, ``hi``."""
+        cv, cu_ = self._used
+        m, nd, ph, ns = self.m, self.nd, self._nphys, self.ns
+        x = (cv @ z[self._v_of][..., None])[..., 0]                            # (M, ph)
+        u = (cu_ @ z[:self.nU].reshape(m, nd)[..., None])[..., 0]              # (M, legs)
+        ox_ = ns + 2 * m * self._px
+        lx, hx = lo[ns:ox_].reshape(m, self._px, 2)[:, :ph], hi[ns:ox_].reshape(m, self._px, 2)[:, :ph]
+        lu, hu = lo[ox_:self._n_ineq].reshape(m, self._pu, 2), hi[ox_:self._n_ineq].reshape(m, self._pu, 2)
+        return max(np.max(np.maximum(lx - x[..., None], x[..., None] - hx)),
+                   np.max(np.maximum(lu - u[..., None], u[..., None] - hu)))
 
     # --------------------------------------------------------- reference
     def _build_references(self):
@@ -842,14 +901,14 @@ class MPCController:
         return self._ref_s @ s0 + self._ref_seq @ r_in.ravel()
 
     # ------------------------------------------------------------- solve
-    def _setup(self, q, a, lo, hi, time_limit=None):
+    def _setup(self, q, vals, lo, hi, time_limit=None):
         self.solver = osqp.OSQP()
         settings = dict(verbose=False, warm_starting=True, polishing=False, max_iter=self.p.max_iter,
                         eps_abs=self.p.eps, eps_rel=self.p.eps, **OSQP_SETTINGS)
         time_limit = self.p.time_limit if time_limit is None else time_limit
         if time_limit is not None:
             settings["time_limit"] = time_limit
-        self.solver.setup(self.P, q, self.matrix(a), lo[self._keep], hi[self._keep], **settings)
+        self.solver.setup(self.P, q, self.matrix(vals), lo[self._keep], hi[self._keep], **settings)
 
     def solve(self, x0, s0, r_in, u_prev, lin_poses=None, warm=None):
         """Plan from model state ``x0``. Returns (z or None, status, solve
@@ -864,8 +923,8 @@ class MPCController:
         fresh = warm is None or self.solver is None
         if fresh:
             self._used = None
-        a, lo, hi, changed = self.constraints(x0, lin_poses, refs, keep_tol=self.p.matrix_tol)
-        z, status, el, last = self._attempt(q, a, lo, hi, changed, None if fresh else warm)
+        vals, lo, hi, changed = self.constraints(x0, lin_poses, refs, keep_tol=self.p.matrix_tol)
+        z, status, el, last = self._attempt(q, vals, lo, hi, changed, None if fresh else warm)
         self.lin_used = lin_poses
         budget = None if self.p.time_limit is None else self.p.time_limit - el
         if z is None and not (fresh and cold) and status != _TIME_LIMIT and (budget is None or budget > 0):
@@ -875,8 +934,8 @@ class MPCController:
             # of the time limit (none after a time-out: the machine is busy, not the solver)
             self._used = None
             self.lin_used = self._held(x0)
-            a, lo, hi, changed = self.constraints(x0, self.lin_used, refs)
-            z, status, el2, last = self._attempt(q, a, lo, hi, changed, None, budget)
+            vals, lo, hi, changed = self.constraints(x0, self.lin_used, refs)
+            z, status, el2, last = self._attempt(q, vals, lo, hi, changed, None, budget)
             el += el2
         return z, status, el, last
 
@@ -884,16 +943,16 @@ class MPCController:
         """Linearisation poses and rates (N + 1, 2 nd): x0's at every stage."""
         return np.repeat(np.concatenate([x0[self.model.pos], x0[self.model.vel]])[None], self.n + 1, axis=0)
 
-    def _attempt(self, q, a, lo, hi, changed, warm, time_limit=None):
+    def _attempt(self, q, vals, lo, hi, changed, warm, time_limit=None):
         """One OSQP solve (``warm`` None: a fresh solver, with ``time_limit``,
         default ``p.time_limit``); (z or None, status, seconds, last iterate)."""
         t0, c0 = time.perf_counter(), time.thread_time()
         if warm is None:
-            self._setup(q, a, lo, hi, time_limit)
+            self._setup(q, vals, lo, hi, time_limit)
         else:
             kept = self._keep
             if changed:
-                self.solver.update(q=q, l=lo[kept], u=hi[kept], Ax=self.values(a))
+                self.solver.update(q=q, l=lo[kept], u=hi[kept], Ax=vals)
             else:
                 self.solver.update(q=q, l=lo[kept], u=hi[kept])
             self.solver.warm_start(x=warm[0], y=warm[1])
@@ -905,10 +964,7 @@ class MPCController:
         if ok:
             # a plan beyond a limit by more than max_violation (of the limit), slack aside, is
             # no plan (an iterate far from converged can have a small residual and be huge)
-            r, x = self._phys_rows, res.x.copy()
-            x[self.nU:self.nU + self.ns] = 0.0
-            rows = a[r] @ x
-            ok = bool(np.max(np.maximum(lo[r] - rows, rows - hi[r])) <= self.p.max_violation)
+            ok = bool(self._plan_violation(res.x, lo, hi) <= self.p.max_violation)
         self.stats.append((el, status, res.info.iter, changed, warm is None, cpu))
         last = (res.x, res.y) if np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.y)) else None
         return (res.x if ok else None), status, el, last
