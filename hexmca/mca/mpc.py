@@ -442,6 +442,47 @@ def _linearise_legs(geo, index, legs, lin, h, hv, ln, lg, cu, gu, cl, gl, curv, 
             curv[s, i] = (ws[3, legs[i]] - 2 * ln[s, i] + ws[0, legs[i]]) / hv**2
 
 
+@_jit
+def _close_rows(new, old, tol):
+    """Whether every row of ``new`` (R, C) is within ``tol`` times the largest entry of
+    the same row of ``old`` of it, entry by entry."""
+    for r in range(new.shape[0]):
+        scale = 0.0
+        for c in range(new.shape[1]):
+            scale = max(scale, abs(old[r, c]))
+        for c in range(new.shape[1]):
+            if not abs(new[r, c] - old[r, c]) <= tol * scale:
+                return False
+    return True
+
+
+@_jit
+def _row_excess(cv, cu_, z, v0, ns, px, lo, hi):
+    """The largest excess over their bounds of the joint-space rows of plan ``z``
+    (:meth:`MPCController._plan_violation`): the x rows ``cv`` (M, ph, 2 nd) over the
+    lifted states (from column ``v0``), the input rows ``cu_`` (M, legs, nd) over the
+    inputs; the bounds ``lo``, ``hi`` in :meth:`MPCController.constraints`' row order."""
+    m, ph, nv = cv.shape
+    nl, nd = cu_.shape[1], cu_.shape[2]
+    worst = -np.inf
+    for j in range(m):
+        for i in range(ph):
+            x = 0.0
+            for c in range(nv):
+                x += cv[j, i, c] * z[v0 + nv * j + c]
+            r = ns + 2 * (j * px + i)
+            worst = max(worst, lo[r] - x, x - hi[r + 1])
+    base = ns + 2 * m * px
+    for j in range(m):
+        for i in range(nl):
+            u = 0.0
+            for c in range(nd):
+                u += cu_[j, i, c] * z[nd * j + c]
+            r = base + 2 * (j * nl + i)
+            worst = max(worst, lo[r] - u, u - hi[r + 1])
+    return worst
+
+
 class MPCController:
     """The QP of the MPC MCA (see the module doc): :meth:`solve` plans from a
     model state, the reference state and input, and the previous input."""
@@ -782,12 +823,8 @@ class MPCController:
         changed = True
         if keep_tol > 0 and self._used is not None:
             ov, ou = self._used
-
-            def close(new, old):
-                scale = np.max(np.abs(old), axis=-1, keepdims=True)
-                return np.all(np.abs(new - old) <= keep_tol * scale)
-
-            if close(cv, ov) and close(cu_, ou):
+            if _close_rows(cv.reshape(-1, 2 * nd), ov.reshape(-1, 2 * nd), keep_tol) \
+                    and _close_rows(cu_.reshape(-1, nd), ou.reshape(-1, nd), keep_tol):
                 cv, cu_, changed = ov, ou, False
         if changed:
             self._used = (cv, cu_)
@@ -855,14 +892,7 @@ class MPCController:
         """The largest excess of plan ``z``'s joint-space rows (slack aside; the gradients
         of the matrix OSQP holds) over their bounds ``lo``, ``hi``."""
         cv, cu_ = self._used
-        m, nd, ph, ns = self.m, self.nd, self._nphys, self.ns
-        x = (cv @ z[self._v_of][..., None])[..., 0]                            # (M, ph)
-        u = (cu_ @ z[:self.nU].reshape(m, nd)[..., None])[..., 0]              # (M, legs)
-        ox_ = ns + 2 * m * self._px
-        lx, hx = lo[ns:ox_].reshape(m, self._px, 2)[:, :ph], hi[ns:ox_].reshape(m, self._px, 2)[:, :ph]
-        lu, hu = lo[ox_:self._n_ineq].reshape(m, self._pu, 2), hi[ox_:self._n_ineq].reshape(m, self._pu, 2)
-        return max(np.max(np.maximum(lx - x[..., None], x[..., None] - hx)),
-                   np.max(np.maximum(lu - u[..., None], u[..., None] - hu)))
+        return _row_excess(cv, cu_, z, self.nU + self.ns, self.ns, self._px, lo, hi)
 
     # --------------------------------------------------------- reference
     def _build_references(self):
