@@ -187,7 +187,10 @@ def bench_safety(count: int = 1000, seconds: float = 60.0, executor=None, **mca_
 def bench_mpc(seconds: float = 140.0, **mca_kwargs) -> dict:
     """The MPC MCA on the shipped scenario by the fast engine: OSQP's solve
     time per control step, the whole MPC step (reference, linearisation,
-    QP data, solve), the whole run, and the fallback steps."""
+    QP data, solve), the whole run, and the fallback steps; and the tail:
+    for the steps whose CPU time is above its 95th percentile, the medians of
+    the step's and of OSQP's (update and solve) CPU time, OSQP's iterations,
+    and how many of them gave OSQP a new matrix or started a fresh solver."""
     from hexmca.scenario.shipped import load_shipped
 
     scenario = load_shipped("reference_drive", dt=0.01)
@@ -197,14 +200,16 @@ def bench_mpc(seconds: float = 140.0, **mca_kwargs) -> dict:
     block = next(b for b in diagram.syslist if b.name == "mpc")
     simulate(diagram, type(short)(short.t[:50], short.accel[:50], short.omega[:50], "warm-up"))
     block.impl.c.stats.clear()
-    step_times, cpu_times = [], []
-    update = block.impl.update
+    step_times, cpu_times, solves_of = [], [], []
+    update, stats = block.impl.update, block.impl.c.stats
 
     def timed(t, x, u, params=None):
+        k = len(stats)
         t0, c0 = time.perf_counter(), time.thread_time()
         out = update(t, x, u, params)
         step_times.append(time.perf_counter() - t0)
         cpu_times.append(time.thread_time() - c0)
+        solves_of.append((k, len(stats)))
         return out
 
     block.updfcn = timed
@@ -220,6 +225,11 @@ def bench_mpc(seconds: float = 140.0, **mca_kwargs) -> dict:
     def pct(a):
         return {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)), "max": float(a.max())}
 
+    # per step: OSQP's CPU time (its solves: one, or a retry's two), iterations, new matrix, fresh solver
+    per = np.array([[sum(s[5] for s in stats[a:b]) * 1e3, sum(s[2] for s in stats[a:b]),
+                     any(s[3] for s in stats[a:b]), any(s[4] for s in stats[a:b])] for a, b in solves_of], float)
+    tail = cpu > np.percentile(cpu, 95)
+
     return {"cpu_count": os.cpu_count(), "scenario_seconds": float(short.t[-1]), "steps": int(step.size),
             "solves": int(solve.size),
             "solve_ms": pct(solve), "mpc_step_ms": pct(step), "mpc_step_cpu_ms": pct(cpu), "run_s": run_s,
@@ -227,7 +237,14 @@ def bench_mpc(seconds: float = 140.0, **mca_kwargs) -> dict:
             "real_time_factor": float(short.t[-1]) / run_s,
             "fallback_steps": int(res["mpc_fallback"].sum()),
             "osqp_iterations_p50": float(np.percentile([s[2] for s in block.impl.c.stats], 50)),
-            "osqp_iterations_p99": float(np.percentile([s[2] for s in block.impl.c.stats], 99))}
+            "osqp_iterations_p99": float(np.percentile([s[2] for s in block.impl.c.stats], 99)),
+            "tail": {"steps": int(tail.sum()), "step_cpu_ms": float(np.median(cpu[tail])),
+                     "osqp_cpu_ms": float(np.median(per[tail, 0])),
+                     "rest_cpu_ms": float(np.median(cpu[tail] - per[tail, 0])),
+                     "iterations_p50": float(np.median(per[tail, 1])),
+                     "iterations_p90": float(np.percentile(per[tail, 1], 90)),
+                     "new_matrix_fraction": float(per[tail, 2].mean()),
+                     "fresh_solver_fraction": float(per[tail, 3].mean())}}
 
 
 def bench_mpc_targets(**mca_kwargs) -> dict:
@@ -305,6 +322,12 @@ def main_bench(args, mca_kwargs: dict | None = None) -> int:
                   f"fallback steps {res['fallback_steps']}; OSQP iterations p50 {res['osqp_iterations_p50']:.0f}, "
                   f"p99 {res['osqp_iterations_p99']:.0f}; new matrix in {100 * res['new_matrix_fraction']:.0f} % "
                   f"of the solves")
+            tl = res["tail"]
+            print(f"the {tl['steps']} steps above the CPU time's p95 (medians): step {tl['step_cpu_ms']:.2f} ms CPU, "
+                  f"OSQP {tl['osqp_cpu_ms']:.2f} ms, the rest (reference, linearisation, QP data) "
+                  f"{tl['rest_cpu_ms']:.2f} ms; OSQP iterations p50 {tl['iterations_p50']:.0f}, "
+                  f"p90 {tl['iterations_p90']:.0f}; new matrix in {100 * tl['new_matrix_fraction']:.0f} %, "
+                  f"fresh solver (cold retry) in {100 * tl['fresh_solver_fraction']:.1f} %")
             print("wall-clock times include the time the process waits for a CPU on a shared machine; "
                   "CPU time does not")
         return 0
