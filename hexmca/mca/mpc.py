@@ -177,7 +177,7 @@ class MPCParams(_Params):
     soft_penalty: float = 1e3
     margin: float = 0.05
     max_iter: int = 1000
-    eps: float = 1e-3
+    eps: float = 3e-3
     time_limit: float | None = 0.008
     accept_residual: float = 1e-3
     max_violation: float = 1.0
