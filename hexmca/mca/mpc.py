@@ -106,8 +106,10 @@ COST_SCALE = 100.0
 # OSQP settings other than its defaults (docs/mpc.md, "Speed"): no Ruiz scaling (the rows are
 # normalised by their limits already; scaling costs as much as the factorisation at every new
 # matrix and leaves ADMM slower here), the termination checked every 5 iterations instead of 25
-# (a warm start is often converged after 5), rho adapted every 10 iterations instead of 50
-OSQP_SETTINGS = {"scaling": 0, "check_termination": 5, "adaptive_rho_interval": 10}
+# (a warm start is often converged after 5), rho adapted every 10 iterations instead of 50, and
+# termination on the primal and dual residuals alone (OSQP's classic criterion; its duality-gap
+# check stalled ADMM for hundreds of iterations where the cost is near zero)
+OSQP_SETTINGS = {"scaling": 0, "check_termination": 5, "adaptive_rho_interval": 10, "check_dualgap": 0}
 
 
 @dataclass(frozen=True)
