@@ -46,7 +46,11 @@ step. The formulation, weights and constraints are in docs/mpc.md; in short:
   block, one for the joint-space rows and one for the perception rows, so
   the QP is always feasible and an unreachable cue never loosens a
   joint-space limit. The rows are checked at the end of each input block
-  (states) and at its start (inputs).
+  (states) and at its start (inputs). The QP is condensed (the inputs are
+  the variables) but for the positions and rates at the end of each block,
+  which are variables too, tied to the inputs by equality rows: the
+  joint-space rows are written over them (a few entries per row, a sparser
+  factorisation).
 * **Solver**: OSQP, warm-started, one sparsity pattern; the constraint
   matrix is given anew (a new factorisation) only when a row's gradients
   changed by more than ``matrix_tol`` since the matrix OSQP holds.
