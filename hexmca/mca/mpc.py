@@ -720,14 +720,15 @@ class MPCController:
         # the values: the constant ones, then where the joint-space rows' and the input rows'
         # entries go (labels through the dense layout)
         nd, m, ph, nl = self.nd, self.m, self._nphys, self._legs.size
-        self._vals0 = self._fill(np.zeros((m, ph, 2 * nd)), np.zeros((m, nl, nd))).ravel()[self._flat]
-        for name, shape in (("cv", (m, ph, 2 * nd)), ("cu", (m, nl, nd))):
-            labels = np.arange(1.0, 1.0 + math.prod(shape)).reshape(shape)
-            zero = np.zeros((m, nl, nd)) if name == "cv" else np.zeros((m, ph, 2 * nd))
-            lab = self._fill(*((labels, zero) if name == "cv" else (zero, labels)), constants=False).ravel()[self._flat]
+        zero_cv, zero_cu = np.zeros((m, ph, 2 * nd)), np.zeros((m, nl, nd))
+        self._vals0 = self._fill(zero_cv, zero_cu).ravel()[self._flat]
+        lab_cv = np.arange(1.0, 1.0 + zero_cv.size).reshape(zero_cv.shape)     # entry k + 1 of cv.ravel()
+        lab_cu = np.arange(1.0, 1.0 + zero_cu.size).reshape(zero_cu.shape)
+        for name, args in (("cv", (lab_cv, zero_cu)), ("cu", (zero_cv, lab_cu))):
+            lab = self._fill(*args, constants=False).ravel()[self._flat]
             at = np.flatnonzero(lab)
-            setattr(self, f"_at_{name}", at)
-            setattr(self, f"_src_{name}", (lab[at] - 1).astype(np.int64))
+            setattr(self, f"_at_{name}", at)                     # positions in the values ...
+            setattr(self, f"_src_{name}", (lab[at] - 1).astype(np.int64))   # ... of these entries
 
     def _build_row_constants(self):
         """The normalisations, the bounds of the x rows, and the coefficients of
@@ -774,7 +775,8 @@ class MPCController:
         """Leg lengths, cos of the passive-joint angles and their gradients
         over the moved dofs of the legs :attr:`_legs`, at the poses of ``lin``
         (S, 2 nd: poses and rates), by central differences; and the legs'
-        acceleration at zero pose acceleration, ``rate^T (d2 l / dq2) rate`` (S, legs)."""
+        acceleration at zero pose acceleration, ``rate^T (d2 l / dq2) rate`` (S, legs).
+        The arrays are buffers the next call overwrites."""
         from hexmca.kernels.geometry import pack_geometry
 
         if not np.all(np.isfinite(lin)):
