@@ -46,7 +46,11 @@ step. The formulation, weights and constraints are in docs/mpc.md; in short:
   block, one for the joint-space rows and one for the perception rows, so
   the QP is always feasible and an unreachable cue never loosens a
   joint-space limit. The rows are checked at the end of each input block
-  (states) and at its start (inputs).
+  (states) and at its start (inputs). The QP is condensed (the inputs are
+  the variables) but for the positions and rates at the end of each block,
+  which are variables too, tied to the inputs by equality rows: the
+  joint-space rows are written over them (a few entries per row, a sparser
+  factorisation).
 * **Solver**: OSQP, warm-started, one sparsity pattern; the constraint
   matrix is given anew (a new factorisation) only when a row's gradients
   changed by more than ``matrix_tol`` since the matrix OSQP holds.
@@ -87,6 +91,8 @@ from scipy.linalg import expm
 from hexmca._validation import check_nonnegative, check_positive
 from hexmca.blocks.vestibular import canal_tf, otolith_tf
 from hexmca.conventions import G
+from hexmca.kernels._common import _jit
+from hexmca.kernels.geometry import ik_pose
 from hexmca.parameters import CanalParams, ClassicalParams, OtolithParams, SafetyParams, _Params
 from hexmca.platform import AXES, PlatformGeometry, default_geometry, inverse_kinematics
 from hexmca.signals import ROTATIONAL, SIX_AXES, TRANSLATIONAL, check_channels, names, vehicle_inputs
@@ -104,8 +110,10 @@ COST_SCALE = 100.0
 # OSQP settings other than its defaults (docs/mpc.md, "Speed"): no Ruiz scaling (the rows are
 # normalised by their limits already; scaling costs as much as the factorisation at every new
 # matrix and leaves ADMM slower here), the termination checked every 5 iterations instead of 25
-# (a warm start is often converged after 5), rho adapted every 10 iterations instead of 50
-OSQP_SETTINGS = {"scaling": 0, "check_termination": 5, "adaptive_rho_interval": 10}
+# (a warm start is often converged after 5), rho adapted every 10 iterations instead of 50, and
+# termination on the primal and dual residuals alone (OSQP's classic criterion; its duality-gap
+# check stalled ADMM for hundreds of iterations where the cost is near zero)
+OSQP_SETTINGS = {"scaling": 0, "check_termination": 5, "adaptive_rho_interval": 10, "check_dualgap": 0}
 
 
 @dataclass(frozen=True)
@@ -175,7 +183,7 @@ class MPCParams(_Params):
     soft_penalty: float = 1e3
     margin: float = 0.05
     max_iter: int = 1000
-    eps: float = 1e-3
+    eps: float = 3e-3
     time_limit: float | None = 0.008
     accept_residual: float = 1e-3
     max_violation: float = 1.0
@@ -274,6 +282,14 @@ def _zoh(a, b, dt):
     blk[:n, :n], blk[:n, n:] = a, b
     e = expm(blk * dt)
     return e[:n, :n], e[:n, n:]
+
+
+def _structural(arr, rel=1e-12):
+    """``arr`` with the entries below ``rel`` of its largest set to zero: products of
+    the sampled model whose zeros are structural come out of ``expm`` as rounding."""
+    if arr.size == 0:
+        return arr
+    return np.where(np.abs(arr) > rel * np.max(np.abs(arr)), arr, 0.0)
 
 
 def _ss(tf):
@@ -390,6 +406,89 @@ def reference_model(cues: Cues, otolith_p=OtolithParams(), canal_p=CanalParams()
     return a, b, c, d
 
 
+@_jit
+def _linearise_legs(geo, index, legs, lin, h, hv, ln, lg, cu, gu, cl, gl, curv, ws, dirs, pose):
+    """The kernel of :meth:`MPCController._linearise`: per stage s of ``lin`` (S, 2 nd:
+    the moved dofs' pose, then their rates; ``index``: their axes), for the legs ``legs``,
+    the leg length ``ln``, the cos of the upper and lower passive-joint angles ``cu``, ``cl``
+    (S, legs), their gradients over the dofs ``lg``, ``gu``, ``gl`` (S, legs, nd; central
+    differences of step ``h``) and ``curv``, rate^T (d2 l / dq2) rate (S, legs; central
+    differences of step ``hv`` along the rates). ``ws`` (6, 6), ``dirs`` (6, 3), ``pose`` (6,):
+    scratch, ``pose`` zero on entry."""
+    nd = index.size
+    for s in range(lin.shape[0]):
+        for d in range(nd):
+            pose[index[d]] = lin[s, d]
+        ik_pose(geo, pose, ws[0], ws[1], ws[2], dirs)
+        for i in range(legs.size):
+            ln[s, i] = ws[0, legs[i]]
+            cu[s, i] = math.cos(ws[1, legs[i]])
+            cl[s, i] = math.cos(ws[2, legs[i]])
+        for d in range(nd):
+            q = lin[s, d]
+            pose[index[d]] = q + h
+            ik_pose(geo, pose, ws[0], ws[1], ws[2], dirs)
+            pose[index[d]] = q - h
+            ik_pose(geo, pose, ws[3], ws[4], ws[5], dirs)
+            pose[index[d]] = q
+            for i in range(legs.size):
+                k = legs[i]
+                lg[s, i, d] = (ws[0, k] - ws[3, k]) / (2 * h)
+                gu[s, i, d] = (math.cos(ws[1, k]) - math.cos(ws[4, k])) / (2 * h)
+                gl[s, i, d] = (math.cos(ws[2, k]) - math.cos(ws[5, k])) / (2 * h)
+        for d in range(nd):
+            pose[index[d]] = lin[s, d] + hv * lin[s, nd + d]
+        ik_pose(geo, pose, ws[3], ws[4], ws[5], dirs)
+        for d in range(nd):
+            pose[index[d]] = lin[s, d] - hv * lin[s, nd + d]
+        ik_pose(geo, pose, ws[0], ws[4], ws[5], dirs)
+        for d in range(nd):
+            pose[index[d]] = 0.0
+        for i in range(legs.size):
+            curv[s, i] = (ws[3, legs[i]] - 2 * ln[s, i] + ws[0, legs[i]]) / hv**2
+
+
+@_jit
+def _close_rows(new, old, tol):
+    """Whether every row of ``new`` (R, C) is within ``tol`` times the largest entry of
+    the same row of ``old`` of it, entry by entry."""
+    for r in range(new.shape[0]):
+        scale = 0.0
+        for c in range(new.shape[1]):
+            scale = max(scale, abs(old[r, c]))
+        for c in range(new.shape[1]):
+            if not abs(new[r, c] - old[r, c]) <= tol * scale:
+                return False
+    return True
+
+
+@_jit
+def _row_excess(cv, cu_, z, v0, ns, px, lo, hi):
+    """The largest excess over their bounds of the joint-space rows of plan ``z``
+    (:meth:`MPCController._plan_violation`): the x rows ``cv`` (M, ph, 2 nd) over the
+    lifted states (from column ``v0``), the input rows ``cu_`` (M, legs, nd) over the
+    inputs; the bounds ``lo``, ``hi`` in :meth:`MPCController.constraints`' row order."""
+    m, ph, nv = cv.shape
+    nl, nd = cu_.shape[1], cu_.shape[2]
+    worst = -np.inf
+    for j in range(m):
+        for i in range(ph):
+            x = 0.0
+            for c in range(nv):
+                x += cv[j, i, c] * z[v0 + nv * j + c]
+            r = ns + 2 * (j * px + i)
+            worst = max(worst, lo[r] - x, x - hi[r + 1])
+    base = ns + 2 * m * px
+    for j in range(m):
+        for i in range(nl):
+            u = 0.0
+            for c in range(nd):
+                u += cu_[j, i, c] * z[nd * j + c]
+            r = base + 2 * (j * nl + i)
+            worst = max(worst, lo[r] - u, u - hi[r + 1])
+    return worst
+
+
 class MPCController:
     """The QP of the MPC MCA (see the module doc): :meth:`solve` plans from a
     model state, the reference state and input, and the previous input."""
@@ -433,7 +532,12 @@ class MPCController:
         # for its perception rows (tilt, sensed rate), so that a cue the platform cannot give
         # never loosens a joint-space limit
         self.ns = 2 * self.m
-        self.nz = self.nU + self.ns
+        # then the lifted states: the positions and rates of the dofs at the end of each block,
+        # tied to the inputs by equality rows; the joint-space rows are written over them, a few
+        # entries each instead of one per input block so far (a sparser factorisation)
+        self._pv = np.concatenate([np.arange(nd) * 2, np.arange(nd) * 2 + 1])    # model.pos, model.vel
+        self.nv = 2 * nd * self.m
+        self.nz = self.nU + self.ns + self.nv
         self.trans = np.array([AXES.index(d) < 3 for d in cues.dofs])
         # condensed prediction x_k = Sx_k x0 + Su_k U, k = 1..N
         self.sx = np.empty((n, nx, nx))
@@ -484,7 +588,8 @@ class MPCController:
         big[:self.nU, :self.nU] = COST_SCALE * 0.5 * (h + h.T)
         # a quadratic term on the scaled slacks as well (keeps the L1 penalty exact: it adds
         # nothing at zero violation) speeds ADMM up on the degenerate rows
-        big[self.nU:, self.nU:] = SLACK_QUADRATIC * np.eye(self.ns)
+        sl = slice(self.nU, self.nU + self.ns)
+        big[sl, sl] = SLACK_QUADRATIC * np.eye(self.ns)
         self.P = sp.triu(sp.csc_matrix(big), format="csc")
         self._qy = p.step * (wy @ cy)        # the reference's term: -x_k^T qy^T r_k
         self._q0 = np.zeros(self.nz)
@@ -492,7 +597,7 @@ class MPCController:
         # its cost is sigma_j and its dual stays of order 1 (a raw penalty of 1e2..1e3 needs
         # thousands of ADMM iterations to build up the multipliers)
         self._kappa = np.tile(p.soft_penalty * np.asarray(p.move_blocks, float) * p.step, 2)
-        self._q0[self.nU:] = 1.0
+        self._q0[self.nU:self.nU + self.ns] = 1.0
         self._kappa = self._kappa * COST_SCALE
 
     def q_vector(self, x0, refs, u_prev):
@@ -538,24 +643,7 @@ class MPCController:
         self._u_groups = [("accel", nl)]
         self._px = sum(per for _, per in self._x_groups)
         self._pu = sum(per for _, per in self._u_groups)
-        ns = self.ns
-        rows, cols = [np.arange(ns)], [self.nU + np.arange(ns)]      # slacks >= 0
-        count = ns
-        self._nphys = 5 * nl            # the x rows of a block that are joint-space rows; then perception
-        for per, kind in ((self._px, "x"), (self._pu, "u")):
-            for j in range(m):
-                # the state at the end of block j depends on the blocks up to j; an input row on block j's only
-                ucols = np.arange(nd * (j + 1)) if kind == "x" else nd * j + np.arange(nd)
-                phys = per if kind == "u" else self._nphys
-                for n_rows, slack in ((phys, self.nU + j), (per - phys, self.nU + m + j)):
-                    c = np.concatenate([ucols, [slack]])
-                    r = count + np.arange(2 * n_rows)
-                    rows.append(np.repeat(r, c.size))
-                    cols.append(np.tile(c, r.size))
-                    count += 2 * n_rows
-        r, c = np.concatenate(rows), np.concatenate(cols)
-        self._rows, self._cols = r, c
-        self.n_con = count
+        self._nphys = ph = 5 * nl       # the x rows of a block that are joint-space rows; then perception
         # the stages the rows are checked at: x rows at the ends of the blocks, input rows at
         # their starts; the linearisation is needed there only
         xs, us = self._xst + 1, self._ust
@@ -564,11 +652,45 @@ class MPCController:
         self._at_u = np.searchsorted(self._lin_stages, us)
         self._sx_chk, self._su_chk = self.sx[self._xst], self.su[self._xst]
         self._used = None        # the row coefficients of the matrix OSQP holds
-        # the joint-space rows (leg length, stopping, speed, passive joints; leg acceleration)
-        px_phys = np.zeros((m, self._px, 2), bool)
-        px_phys[:, :self._nphys] = True
-        self._phys_rows = self.ns + np.flatnonzero(np.concatenate([px_phys.ravel(), np.ones(2 * m * self._pu, bool)]))
         self._build_row_constants()
+        # the lifted states v_j = Sx_j x0 + Su_j U (positions and rates at the end of block j) and
+        # the perception rows (linear, constant) over the inputs: their structural entries only
+        # (a dof's position and rate depend on its own inputs, a tilt axis's rows on its own)
+        self._su_pv = _structural(self._su_chk[:, self._pv])                # (M, 2 nd, nU)
+        self._perc_u = _structural(self._cx0[:, ph:] @ self._su_chk)        # (M, Px - ph, nU)
+        ns, nU, v0, nd2 = self.ns, self.nU, self.nU + self.ns, 2 * nd
+        rows, cols = [np.arange(ns)], [nU + np.arange(ns)]      # slacks >= 0
+        count = ns
+
+        def add(c, sides=2):
+            nonlocal count
+            for _ in range(sides):
+                rows.append(np.full(c.size, count))
+                cols.append(c)
+                count += 1
+
+        # the joint-space x rows over the lifted state of their block: leg lengths and the passive
+        # joints over the positions, the stopping distances over positions and rates, the speeds
+        # over the rates
+        pos_c, vel_c, both = np.arange(nd), nd + np.arange(nd), np.arange(nd2)
+        over = [pos_c] * nl + [both] * nl + [vel_c] * nl + [pos_c] * (2 * nl)
+        for j in range(m):
+            for i in range(ph):
+                add(np.append(v0 + nd2 * j + over[i], nU + j))
+            for i in range(self._px - ph):
+                add(np.append(np.flatnonzero(self._perc_u[j, i]), nU + m + j))
+        for j in range(m):           # the input rows: block j's inputs
+            for _ in range(self._pu):
+                add(np.append(nd * j + np.arange(nd), nU + j))
+        self._n_ineq = count
+        for j in range(m):           # the lifted states' equality rows: v_j - Su_j U = Sx_j x0
+            for i in range(nd2):
+                add(np.append(np.flatnonzero(self._su_pv[j, i]), v0 + nd2 * j + i), sides=1)
+        r, c = np.concatenate(rows), np.concatenate(cols)
+        self._rows, self._cols = r, c
+        self.n_con = count
+        # the lifted states' entries in the x rows and the equality rows (dense indices)
+        self._v_of = v0 + nd2 * np.arange(m)[:, None] + np.arange(nd2)[None]       # (M, 2 nd)
         self._build_pattern()
 
     def _build_pattern(self):
@@ -595,6 +717,18 @@ class MPCController:
         perm = (mat.data - 1).astype(np.int64)
         self._flat = (self._rows[sel] * self.nz + c)[perm]     # dense (row, col) of each CSC value
         self._csc = (mat.indices.copy(), mat.indptr.copy(), mat.shape)
+        # the values: the constant ones, then where the joint-space rows' and the input rows'
+        # entries go (labels through the dense layout)
+        nd, m, ph, nl = self.nd, self.m, self._nphys, self._legs.size
+        zero_cv, zero_cu = np.zeros((m, ph, 2 * nd)), np.zeros((m, nl, nd))
+        self._vals0 = self._fill(zero_cv, zero_cu).ravel()[self._flat]
+        lab_cv = np.arange(1.0, 1.0 + zero_cv.size).reshape(zero_cv.shape)     # entry k + 1 of cv.ravel()
+        lab_cu = np.arange(1.0, 1.0 + zero_cu.size).reshape(zero_cu.shape)
+        for name, args in (("cv", (lab_cv, zero_cu)), ("cu", (zero_cv, lab_cu))):
+            lab = self._fill(*args, constants=False).ravel()[self._flat]
+            at = np.flatnonzero(lab)
+            setattr(self, f"_at_{name}", at)                     # positions in the values ...
+            setattr(self, f"_src_{name}", (lab[at] - 1).astype(np.int64))   # ... of these entries
 
     def _build_row_constants(self):
         """The normalisations, the bounds of the x rows, and the coefficients of
@@ -632,54 +766,38 @@ class MPCController:
         k["tc"] = np.inf if p.perception is None else p.perception
         self._row_k, self._cx0, self._blo0, self._bhi0 = k, cx, blo, bhi
 
-    def values(self, dense):
-        """The constraint matrix's values in OSQP's (CSC) order, of dense rows ``dense``
-        (:meth:`constraints`' layout; the free rows are left out)."""
-        return dense.ravel()[self._flat]
-
-    def matrix(self, dense):
-        """The constraint matrix (CSC, fixed pattern, the free rows left out) of dense rows ``dense``."""
+    def matrix(self, vals):
+        """The constraint matrix (CSC, fixed pattern, the free rows left out) of values ``vals``."""
         idx, ptr, shape = self._csc
-        return sp.csc_matrix((self.values(dense), idx, ptr), shape=shape)
+        return sp.csc_matrix((vals, idx, ptr), shape=shape)
 
     def _linearise(self, lin):
         """Leg lengths, cos of the passive-joint angles and their gradients
         over the moved dofs of the legs :attr:`_legs`, at the poses of ``lin``
         (S, 2 nd: poses and rates), by central differences; and the legs'
-        acceleration at zero pose acceleration, ``rate^T (d2 l / dq2) rate`` (S, legs)."""
-        from hexmca.kernels.geometry import ik_poses, pack_geometry
+        acceleration at zero pose acceleration, ``rate^T (d2 l / dq2) rate`` (S, legs).
+        The arrays are buffers the next call overwrites."""
+        from hexmca.kernels.geometry import pack_geometry
 
-        h, hv = 1e-6, 1e-3
-        nd = self.nd
-        poses, rates = lin[:, :nd], lin[:, nd:]
         if not np.all(np.isfinite(lin)):
             raise ValueError("linearisation poses and rates must be finite")
-        n = poses.shape[0]
-        # per pose: itself, +-h along each dof, +-hv along the rates
-        full = np.zeros((n, 3 + 2 * nd, 6))
-        full[:, :, self.index] = poses[:, None, :]
-        d = np.arange(nd)
-        full[:, 1 + 2 * d, self.index] += h
-        full[:, 2 + 2 * d, self.index] -= h
-        full[:, 1 + 2 * nd, self.index] += hv * rates
-        full[:, 2 + 2 * nd, self.index] -= hv * rates
-        if self._ik_buf is None or self._ik_buf[0].shape[0] != full.shape[0] * full.shape[1]:
-            k = full.shape[0] * full.shape[1]
+        nd, nl, n = self.nd, self._legs.size, lin.shape[0]
+        if self._ik_buf is None or self._ik_buf[0].shape[0] != n:
             self._ik_geo = pack_geometry(self.geometry)
-            self._ik_buf = (np.empty((k, 6)), np.empty((k, 6)), np.empty((k, 6)), np.empty((k, 6, 3)), np.empty(k))
-        ik_poses(self._ik_geo, full.reshape(-1, 6), *self._ik_buf)       # the IK kernel, buffers kept
-        lengths, upper, lower = (b.reshape(n, 3 + 2 * nd, 6)[..., self._legs] for b in self._ik_buf[:3])
-        curv = (lengths[:, 1 + 2 * nd] - 2 * lengths[:, 0] + lengths[:, 2 + 2 * nd]) / hv**2
-        out = []
-        for arr in (lengths, np.cos(upper), np.cos(lower)):
-            grad = (arr[:, 1:1 + 2 * nd:2] - arr[:, 2:2 + 2 * nd:2]) / (2 * h)       # (S, nd, legs)
-            out.append((arr[:, 0], grad.transpose(0, 2, 1)))     # (S, legs), (S, legs, nd)
-        return out, curv
+            self._ik_buf = (np.empty((n, nl)), np.empty((n, nl, nd)), np.empty((n, nl)), np.empty((n, nl, nd)),
+                            np.empty((n, nl)), np.empty((n, nl, nd)), np.empty((n, nl)), np.empty((6, 6)),
+                            np.empty((6, 3)), np.zeros(6))
+        ln, lg, cu, gu, cl, gl, curv = self._ik_buf[:7]
+        _linearise_legs(self._ik_geo, self.index, self._legs, np.ascontiguousarray(lin), 1e-6, 1e-3,
+                        *self._ik_buf)
+        return ((ln, lg), (cu, gu), (cl, gl)), curv
 
     def constraints(self, x0, lin_poses, refs, keep_tol=0.0):
-        """(dense A, l, u, changed) for initial state ``x0``, linearisation poses
+        """(values, l, u, changed) for initial state ``x0``, linearisation poses
         and rates ``lin_poses`` (N + 1, 2 nd; stage 0 is x0's) and the sensed
-        references ``refs`` (N, n_sensed) at stages 1..N.
+        references ``refs`` (N, n_sensed) at stages 1..N: the constraint
+        matrix's values in OSQP's order (:meth:`dense` gives the rows) and the
+        bounds of every row (the free ones too).
 
         Each joint-space row is its value at the linearisation pose plus its
         gradient times the distance from it. ``keep_tol`` > 0: where no row's
@@ -687,79 +805,102 @@ class MPCController:
         since the matrix last given to OSQP, that matrix's gradients are kept
         (the rows stay exact at the linearisation poses) and ``changed`` is
         False: OSQP then needs no new factorisation."""
-        nd, nx, m = self.nd, self.nx, self.m
+        nd, m, ph = self.nd, self.m, self._nphys
         k = self._row_k
         ((ln, lg), (cu, gu), (cl, gl)), curv = self._linearise(lin_poses[self._lin_stages])
         ix, iu = self._at_x, self._at_u
-        pos, vel = self.model.pos, self.model.vel
         nl = self._legs.size
         inf = np.inf
-        # x rows, each  g0 + c (x - xbar)  within [lo, hi]; xbar: the linearisation pose, zero rates;
-        # the rows after the joint-space ones are linear (constant c, g0 = c xbar)
-        xbar = np.zeros((m, nx))
-        xbar[:, pos] = lin_poses[self._xst + 1, :nd]
-        cx, g0 = self._cx0.copy(), np.zeros((m, self._px))
-        blo, bhi = self._blo0.copy(), self._bhi0.copy()
+        # joint-space x rows over the lifted state v_j (positions, then rates, of the end of
+        # block j), each  g0 + c (v - vbar)  within [lo, hi]; vbar: the linearisation pose, zero rates
+        pbar = lin_poses[self._xst + 1, :nd]
+        cv = np.zeros((m, ph, 2 * nd))
+        g0 = np.zeros((m, ph))
         jl = lg[ix] / k["hs"]
-        cx[:, 0:nl, pos] = jl                                   # length
-        cx[:, nl:2 * nl, pos] = jl                              # stopping distance
-        cx[:, nl:2 * nl, vel] = k["c_stop"] * jl
-        cx[:, 2 * nl:3 * nl, vel] = lg[ix] / k["vmax"]          # speed
-        cx[:, 3 * nl:4 * nl, pos] = gu[ix] / k["sc_u"]          # passive joints
-        cx[:, 4 * nl:5 * nl, pos] = gl[ix] / k["sc_l"]
+        cv[:, 0:nl, :nd] = jl                                   # length
+        cv[:, nl:2 * nl, :nd] = jl                              # stopping distance
+        cv[:, nl:2 * nl, nd:] = k["c_stop"] * jl
+        cv[:, 2 * nl:3 * nl, nd:] = lg[ix] / k["vmax"]          # speed
+        cv[:, 3 * nl:4 * nl, :nd] = gu[ix] / k["sc_u"]          # passive joints
+        cv[:, 4 * nl:5 * nl, :nd] = gl[ix] / k["sc_l"]
         g0[:, 0:nl] = g0[:, nl:2 * nl] = ln[ix] / k["hs"]
         g0[:, 3 * nl:4 * nl] = cu[ix] / k["sc_u"]
         g0[:, 4 * nl:5 * nl] = cl[ix] / k["sc_l"]
-        lin = slice(5 * nl, self._px)
-        g0[:, lin] = (self._cx0[:, lin] @ xbar[..., None])[..., 0]
+        # input rows: the legs' acceleration  curv + J u  within [-1, 1]
+        cu_, gu0 = lg[iu] / k["amax"], curv[iu] / k["amax"]                                   # (M, legs, nd), (M, legs)
+        changed = True
+        if keep_tol > 0 and self._used is not None:
+            ov, ou = self._used
+            if _close_rows(cv.reshape(-1, 2 * nd), ov.reshape(-1, 2 * nd), keep_tol) \
+                    and _close_rows(cu_.reshape(-1, nd), ou.reshape(-1, nd), keep_tol):
+                cv, cu_, changed = ov, ou, False
+        if changed:
+            self._used = (cv, cu_)
+        vals = self._vals0.copy()
+        vals[self._at_cv] = cv.ravel()[self._src_cv]
+        vals[self._at_cu] = cu_.ravel()[self._src_cu]
+        # the bounds; the perception rows (linear, over the condensed state x_k = free_k + Su_k U)
+        # and the equality rows move with the free response
+        free = self._sx_chk @ x0
+        blo, bhi = self._blo0.copy(), self._bhi0.copy()
         pr = self._perceived
         if pr.size:        # the sensed rate error within the canal threshold (perception)
             no = len(self.cues.otolith)
             r_av = refs[self._xst][:, no + pr] / self.canal_threshold[pr]
             blo[:, -pr.size:], bhi[:, -pr.size:] = r_av - k["tc"], r_av + k["tc"]
-        # input rows: the legs' acceleration  curv + J u  within [-1, 1]
-        cu_, gu0 = lg[iu] / k["amax"], curv[iu] / k["amax"]                                   # (M, legs, nd), (M, legs)
-        changed = True
-        if keep_tol > 0 and self._used is not None:
-            ox, ou = self._used
-
-            def close(new, old):
-                scale = np.max(np.abs(old), axis=-1, keepdims=True)
-                return np.all(np.abs(new - old) <= keep_tol * scale)
-
-            if close(cx, ox) and close(cu_, ou):
-                cx, cu_, changed = ox, ou, False
-        if changed:
-            self._used = (cx, cu_)
-        # condensed: x_k = free_k + Su_k U
-        free = self._sx_chk @ x0
-        row_u = cx @ self._su_chk                                                    # (M, Px, nU)
-        shift = g0 + (cx @ (free - xbar)[..., None])[..., 0]
-        a = np.zeros((self.n_con, self.nz))
+        shift = np.empty((m, self._px))
+        shift[:, :ph] = g0 - (cv[..., :nd] @ pbar[..., None])[..., 0]
+        shift[:, ph:] = (self._cx0[:, ph:] @ free[..., None])[..., 0]
+        ns, ox_ = self.ns, self.ns + 2 * m * self._px
         lo, hi = np.empty(self.n_con), np.empty(self.n_con)
-        ns, ph, blk = self.ns, self._nphys, np.arange(m)
-        a[np.arange(ns), self.nU + np.arange(ns)] = 1.0
         lo[:ns], hi[:ns] = 0.0, inf
-        inv_k = 1.0 / self._kappa
-        ox_ = ns + 2 * m * self._px
-        ax = a[ns:ox_].reshape(m, self._px, 2, self.nz)
-        ax[:, :, 0, :self.nU], ax[:, :, 1, :self.nU] = row_u, row_u
-        for side, sign in ((0, 1.0), (1, -1.0)):
-            ax[blk, :ph, side, self.nU + blk] = sign * inv_k[:m, None]
-            ax[blk, ph:, side, self.nU + m + blk] = sign * inv_k[m:, None]
         lx, hx = lo[ns:ox_].reshape(m, self._px, 2), hi[ns:ox_].reshape(m, self._px, 2)
         lx[..., 0], hx[..., 0] = blo - shift, inf
         lx[..., 1], hx[..., 1] = -inf, bhi - shift
-        au = a[ox_:].reshape(m, self._pu, 2, self.nz)
-        for j in range(m):
-            au[j, :, 0, nd * j:nd * j + nd] = cu_[j]
-            au[j, :, 1, nd * j:nd * j + nd] = cu_[j]
-        au[blk, :, 0, self.nU + blk] = inv_k[:m, None]
-        au[blk, :, 1, self.nU + blk] = -inv_k[:m, None]
-        lu, hu = lo[ox_:].reshape(m, self._pu, 2), hi[ox_:].reshape(m, self._pu, 2)
+        lu, hu = lo[ox_:self._n_ineq].reshape(m, self._pu, 2), hi[ox_:self._n_ineq].reshape(m, self._pu, 2)
         lu[..., 0], hu[..., 0] = -1.0 - gu0, inf
         lu[..., 1], hu[..., 1] = -inf, 1.0 - gu0
-        return a, lo, hi, changed
+        lo[self._n_ineq:] = hi[self._n_ineq:] = free[:, self._pv].ravel()      # v_j - Su_j U = Sx_j x0
+        return vals, lo, hi, changed
+
+    def _fill(self, cv, cu_, constants=True):
+        """Dense rows (n_con, nz) of :meth:`constraints`' layout: the joint-space x rows'
+        entries ``cv`` (M, ph, 2 nd) over the lifted states, the input rows' ``cu_``
+        (M, legs, nd), and (``constants``) the entries that do not change: the slacks', the
+        perception rows' over the inputs, the equality rows'."""
+        nd, m, ph, ns, nU = self.nd, self.m, self._nphys, self.ns, self.nU
+        blk = np.arange(m)
+        a = np.zeros((self.n_con, self.nz))
+        ox_ = ns + 2 * m * self._px
+        ax = a[ns:ox_].reshape(m, self._px, 2, self.nz)
+        au = a[ox_:self._n_ineq].reshape(m, self._pu, 2, self.nz)
+        for j in range(m):
+            ax[j, :ph, 0, self._v_of[j]] = ax[j, :ph, 1, self._v_of[j]] = cv[j].T
+            au[j, :, 0, nd * j:nd * j + nd] = au[j, :, 1, nd * j:nd * j + nd] = cu_[j]
+        if constants:
+            inv_k = 1.0 / self._kappa
+            a[np.arange(ns), nU + np.arange(ns)] = 1.0
+            ax[:, ph:, 0, :nU] = ax[:, ph:, 1, :nU] = self._perc_u
+            for side, sign in ((0, 1.0), (1, -1.0)):
+                ax[blk, :ph, side, nU + blk] = sign * inv_k[:m, None]
+                ax[blk, ph:, side, nU + m + blk] = sign * inv_k[m:, None]
+                au[blk, :, side, nU + blk] = sign * inv_k[:m, None]
+            ae = a[self._n_ineq:].reshape(m, 2 * nd, self.nz)
+            ae[:, :, :nU] = -self._su_pv
+            ae.reshape(-1, self.nz)[np.arange(self.nv), self._v_of.ravel()] = 1.0
+        return a
+
+    def dense(self, vals):
+        """The dense rows (n_con, nz) of constraint values ``vals`` (the free rows zero)."""
+        a = np.zeros(self.n_con * self.nz)
+        a[self._flat] = vals
+        return a.reshape(self.n_con, self.nz)
+
+    def _plan_violation(self, z, lo, hi):
+        """The largest excess of plan ``z``'s joint-space rows (slack aside; the gradients
+        of the matrix OSQP holds) over their bounds ``lo``, ``hi``."""
+        cv, cu_ = self._used
+        return _row_excess(cv, cu_, z, self.nU + self.ns, self.ns, self._px, lo, hi)
 
     # --------------------------------------------------------- reference
     def _build_references(self):
@@ -798,14 +939,14 @@ class MPCController:
         return self._ref_s @ s0 + self._ref_seq @ r_in.ravel()
 
     # ------------------------------------------------------------- solve
-    def _setup(self, q, a, lo, hi, time_limit=None):
+    def _setup(self, q, vals, lo, hi, time_limit=None):
         self.solver = osqp.OSQP()
         settings = dict(verbose=False, warm_starting=True, polishing=False, max_iter=self.p.max_iter,
                         eps_abs=self.p.eps, eps_rel=self.p.eps, **OSQP_SETTINGS)
         time_limit = self.p.time_limit if time_limit is None else time_limit
         if time_limit is not None:
             settings["time_limit"] = time_limit
-        self.solver.setup(self.P, q, self.matrix(a), lo[self._keep], hi[self._keep], **settings)
+        self.solver.setup(self.P, q, self.matrix(vals), lo[self._keep], hi[self._keep], **settings)
 
     def solve(self, x0, s0, r_in, u_prev, lin_poses=None, warm=None):
         """Plan from model state ``x0``. Returns (z or None, status, solve
@@ -820,8 +961,8 @@ class MPCController:
         fresh = warm is None or self.solver is None
         if fresh:
             self._used = None
-        a, lo, hi, changed = self.constraints(x0, lin_poses, refs, keep_tol=self.p.matrix_tol)
-        z, status, el, last = self._attempt(q, a, lo, hi, changed, None if fresh else warm)
+        vals, lo, hi, changed = self.constraints(x0, lin_poses, refs, keep_tol=self.p.matrix_tol)
+        z, status, el, last = self._attempt(q, vals, lo, hi, changed, None if fresh else warm)
         self.lin_used = lin_poses
         budget = None if self.p.time_limit is None else self.p.time_limit - el
         if z is None and not (fresh and cold) and status != _TIME_LIMIT and (budget is None or budget > 0):
@@ -831,8 +972,8 @@ class MPCController:
             # of the time limit (none after a time-out: the machine is busy, not the solver)
             self._used = None
             self.lin_used = self._held(x0)
-            a, lo, hi, changed = self.constraints(x0, self.lin_used, refs)
-            z, status, el2, last = self._attempt(q, a, lo, hi, changed, None, budget)
+            vals, lo, hi, changed = self.constraints(x0, self.lin_used, refs)
+            z, status, el2, last = self._attempt(q, vals, lo, hi, changed, None, budget)
             el += el2
         return z, status, el, last
 
@@ -840,16 +981,16 @@ class MPCController:
         """Linearisation poses and rates (N + 1, 2 nd): x0's at every stage."""
         return np.repeat(np.concatenate([x0[self.model.pos], x0[self.model.vel]])[None], self.n + 1, axis=0)
 
-    def _attempt(self, q, a, lo, hi, changed, warm, time_limit=None):
+    def _attempt(self, q, vals, lo, hi, changed, warm, time_limit=None):
         """One OSQP solve (``warm`` None: a fresh solver, with ``time_limit``,
         default ``p.time_limit``); (z or None, status, seconds, last iterate)."""
         t0, c0 = time.perf_counter(), time.thread_time()
         if warm is None:
-            self._setup(q, a, lo, hi, time_limit)
+            self._setup(q, vals, lo, hi, time_limit)
         else:
             kept = self._keep
             if changed:
-                self.solver.update(q=q, l=lo[kept], u=hi[kept], Ax=self.values(a))
+                self.solver.update(q=q, l=lo[kept], u=hi[kept], Ax=vals)
             else:
                 self.solver.update(q=q, l=lo[kept], u=hi[kept])
             self.solver.warm_start(x=warm[0], y=warm[1])
@@ -861,9 +1002,7 @@ class MPCController:
         if ok:
             # a plan beyond a limit by more than max_violation (of the limit), slack aside, is
             # no plan (an iterate far from converged can have a small residual and be huge)
-            r = self._phys_rows
-            rows = a[r, :self.nU] @ res.x[:self.nU]
-            ok = bool(np.max(np.maximum(lo[r] - rows, rows - hi[r])) <= self.p.max_violation)
+            ok = bool(self._plan_violation(res.x, lo, hi) <= self.p.max_violation)
         self.stats.append((el, status, res.info.iter, changed, warm is None, cpu))
         last = (res.x, res.y) if np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.y)) else None
         return (res.x if ok else None), status, el, last
