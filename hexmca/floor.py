@@ -1,0 +1,325 @@
+"""The perception floor: the least time with a sensed rotational-rate error
+above the canal threshold that any platform motion within the platform's
+limits could achieve on one axis of a scenario (docs/floor.md).
+
+Every MCA is scored on the fraction of the time its sensed angular-rate error
+is above the canal threshold (``metrics.json`` ``perception.av_c_above``,
+:mod:`hexmca.metrics`): the sensed vehicle rate (the vehicle's rate times the
+rotational scale factor, ``ClassicalParams.scale_rotational``, through the
+canal model ``canal_tf``, Eq. 11) against the sensed platform rate (the
+platform's body rate through the same model), thresholds per axis
+``CanalParams.threshold_of``. :func:`perception_floor` minimises that fraction
+over the platform's motion as a mixed-integer linear programme
+(``scipy.optimize.milp``, HiGHS):
+
+* **decision**: the rate deficit ``d = r - w`` (the scaled vehicle rate ``r``
+  less the platform's rate ``w`` about the axis), piecewise linear on a grid of
+  ``step`` s (its values at the grid points are the variables); the
+  platform's rate ``w = r - d`` keeps every sample of the reference between
+  the grid points;
+* **model**: pure rotation about the axis, body rate = Euler-angle rate
+  (exact for a motion on that axis alone; the error of other motion at the
+  same time is bounded in docs/floor.md); the sensed error is the canal model
+  of ``d`` (linear), the metric's own discrete model (ZOH at the scenario's
+  ``dt``) run through the fine samples of each grid interval, so at the grid
+  points it is the metric's sensed error exactly; the angle is the platform
+  rate summed over the samples (rectangle rule) from 0 at the start;
+* **constraints**, at the grid points: ``|angle| <= range``,
+  ``|w| <= rate_limit`` (:func:`axis_limits`: the largest angle reachable on
+  the axis within every leg and passive-joint limit, the other five
+  coordinates free to help, a relaxation; the leg speed through the Jacobian);
+* **objective**: the number of grid points whose sensed error is above the
+  threshold, one binary each with an exact big-M (no feasible motion is cut
+  off), over the number of grid points. Where the scaled vehicle's sensed
+  rate is below the threshold a still platform is below it too; there the
+  binaries are still kept, since a platform that moves fast to regain its
+  range can be above it.
+
+HiGHS reports its best bound, which is a valid floor of the grid problem
+even when it stops at its time limit, and the best motion it found; the motion
+is also scored on every sample of the scenario (``fine_fraction``), as the
+metric scores an MCA.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from hexmca.parameters import CanalParams, ClassicalParams
+from hexmca.platform import PlatformGeometry, default_geometry, inverse_kinematics, jacobian, reach_along
+from hexmca.scenario.io import Scenario
+from hexmca.signals import ROTATIONAL
+
+THRESHOLD_MARGIN = 1e-6
+"""The MILP holds the sensed error within threshold * (1 - this), so that a
+motion at its threshold within HiGHS's feasibility tolerance (1e-7) is not
+above it by the metric's strict ``>``."""
+
+AXIS_INDEX = {"roll": 0, "pitch": 1, "yaw": 2}
+"""Rotational axis -> its column of ``Scenario.omega`` (the pose index is 3 + this)."""
+
+
+@dataclass(frozen=True)
+class AxisLimits:
+    """The platform's limits on one rotational axis (rad, rad/s)."""
+
+    axis: str
+    range_pure: float        # largest |angle| of the pure rotation, the smaller of its two directions
+    range_relaxed: float     # largest |angle| with the other five coordinates free, the larger direction
+    rate: float              # largest |rate| of the pure rotation within the leg speed limit at some angle
+    rate_pure: float         # |rate| within the leg speed limit at every angle, and whose curvature term
+    #                          (dJ/dangle rate^2) uses at most half the leg acceleration limit
+    accel: float             # |angular acceleration| that uses the other half at every angle
+
+
+def _margins(geometry: PlatformGeometry, q: np.ndarray) -> np.ndarray:
+    """Every limit as ``>= 0`` when met: leg strokes both sides, passive joints."""
+    lim = geometry.limits
+    ik = inverse_kinematics(geometry, q)
+    leg = (ik.lengths[0] - lim.leg_mid) / lim.half_stroke
+    return np.concatenate([1 - leg, 1 + leg, 1 - ik.upper_joint_angles[0] / lim.upper_joint_angle,
+                           1 - ik.lower_joint_angles[0] / lim.lower_joint_angle])
+
+
+def _relaxed_reach(geometry: PlatformGeometry, k: int, sign: float, start: float) -> float:
+    """Largest ``sign * q[k]`` within every limit, the other coordinates free
+    (SLSQP from the pure rotation and from small offsets of the others)."""
+    from scipy.optimize import minimize
+
+    best = start
+    rng = np.random.default_rng(0)
+    starts = [np.zeros(6)] + [np.r_[rng.uniform(-0.03, 0.03, 3), rng.uniform(-0.03, 0.03, 3)] for _ in range(4)]
+    for q0 in starts:
+        q0 = q0.copy()
+        q0[k] = sign * start * 0.98
+        res = minimize(lambda q: -sign * q[k], q0, method="SLSQP",
+                       constraints=[{"type": "ineq", "fun": lambda q: _margins(geometry, q)}],
+                       options={"maxiter": 200, "ftol": 1e-10})
+        if inverse_kinematics(geometry, res.x).displacement[0] <= 1.0 + 1e-9:
+            best = max(best, sign * float(res.x[k]))
+    return best
+
+
+def axis_limits(geometry: PlatformGeometry | None = None, axis: str = "yaw") -> AxisLimits:
+    """Range, rate and acceleration bounds of rotation ``axis`` on ``geometry``
+    (default: the default platform). ``range_relaxed`` (used by
+    :func:`perception_floor`) lets the other five coordinates move to widen
+    the range: any motion of the platform keeps its angle within it (up to the
+    local optimiser finding the largest; it starts from the pure rotation's
+    reach, so it is never below it)."""
+    geometry = geometry or default_geometry()
+    if axis not in AXIS_INDEX:
+        raise ValueError(f"axis must be one of {', '.join(ROTATIONAL)}, got {axis!r}")
+    k = 3 + AXIS_INDEX[axis]
+    pure = {s: reach_along(geometry, k, s) for s in (-1.0, 1.0)}
+    relaxed = max(_relaxed_reach(geometry, k, s, pure[s]) for s in (-1.0, 1.0))
+    lim = geometry.limits
+    angles = np.linspace(-max(pure.values()), max(pure.values()), 41)
+    poses = np.zeros((angles.size, 6))
+    poses[:, k] = angles
+    jac = jacobian(geometry, poses)[:, :, k]                           # (41, 6) m/rad
+    col = np.abs(jac).max(axis=1)                                      # the fastest leg
+    curv = np.abs(np.gradient(jac, angles, axis=0)).max()              # m/rad^2
+    return AxisLimits(axis, min(pure.values()), relaxed, float(lim.leg_speed / col.min()),
+                      float(min(lim.leg_speed / col.max(), math.sqrt(0.5 * lim.leg_acceleration / curv))),
+                      float(0.5 * lim.leg_acceleration / col.max()))
+
+
+@dataclass(frozen=True)
+class FloorResult:
+    """The floor of one axis of one scenario (fractions of the time; rad, rad/s)."""
+
+    axis: str
+    scenario: str
+    floor: float             # HiGHS's best bound over the grid points: no motion of the grid problem does better
+    incumbent: float         # the best motion found, over the grid points
+    fine_fraction: float     # that motion scored on every sample of the scenario, as the metric scores an MCA
+    status: str              # HiGHS's message
+    optimal: bool            # solved to optimality (floor == incumbent up to the MIP gap)
+    gap: float               # (incumbent - floor) / incumbent, 0 when both are 0
+    seconds: float
+    binaries: int
+    relaxed: bool            # the relaxed limits (a floor for any motion) or the pure rotation's
+    limits: AxisLimits
+    step: float
+    t: np.ndarray            # (n,) each grid interval's start, s
+    angle: np.ndarray        # (n,) the best motion's angle at each interval's end, rad
+    rate: np.ndarray         # (n,) its rate at each interval's start, rad/s
+    angle_peak: float        # its largest |angle| over every sample, rad
+    rate_peak: float         # its largest |rate| over every sample, rad/s
+    above: np.ndarray        # (n,) bool, intervals counted above the threshold
+    vehicle_fraction: float  # a still platform's fraction (the scaled vehicle's sensed rate above threshold)
+
+
+def _canal_fine(canal: CanalParams, dt: float):
+    from hexmca.blocks.vestibular import semicircular_canal
+
+    sys_ = semicircular_canal(canal, dt)
+    return (np.asarray(sys_.A), np.asarray(sys_.B)[:, 0], np.asarray(sys_.C)[0], float(sys_.D[0, 0]))
+
+
+def _simulate(a, b, c, d, u) -> np.ndarray:
+    x = np.zeros(a.shape[0])
+    y = np.empty(len(u))
+    for k, uk in enumerate(u):
+        y[k] = c @ x + d * uk
+        x = a @ x + b * uk
+    return y
+
+
+def _l1_gain(a, b, c, d, dt) -> float:
+    """Sum of |impulse response| of the discrete canal (a bound on its output
+    over the bound of its input), over 20 of its slowest time constants."""
+    n = int(math.ceil(20 * 30.0 / dt))
+    x = b.copy()
+    total = abs(d)
+    for _ in range(n):
+        total += abs(c @ x)
+        x = a @ x
+    return float(total)
+
+
+def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGeometry | None = None,
+                     canal: CanalParams | None = None, params: ClassicalParams | None = None,
+                     step: float = 0.1, time_limit: float = 60.0, limits: AxisLimits | None = None,
+                     relaxed: bool = True, mip_rel_gap: float = 1e-4) -> FloorResult:
+    """The least fraction of the time (grid points) with the sensed rate error
+    about ``axis`` above the canal threshold that any motion within the
+    platform's range and rate limits could achieve (module doc; docs/floor.md).
+
+    ``geometry``: the platform (default: the default one), whose
+    :func:`axis_limits` give the range and rate unless ``limits`` is given;
+    ``canal``: the canal model and thresholds (default ``CanalParams()``);
+    ``params``: the rotational scale factor (default ``ClassicalParams()``);
+    ``step``: the grid, a whole number of the scenario's samples;
+    ``time_limit``: HiGHS's, s (its best bound is still a valid floor).
+    ``relaxed`` (default): the range with the other five coordinates free,
+    the rate at its most favourable angle, no acceleration limit (a floor for
+    any motion of the platform); ``False``: the pure rotation's range, rate
+    and acceleration limits, every sample's angle within the range (the motion
+    found is within every leg and passive-joint limit, so its
+    ``fine_fraction`` is achievable).
+    """
+    from scipy.optimize import Bounds, LinearConstraint, milp
+    from scipy.sparse import coo_matrix
+
+    if axis not in AXIS_INDEX:
+        raise ValueError(f"axis must be one of {', '.join(ROTATIONAL)}, got {axis!r}")
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"perception_floor needs a hexmca Scenario, got {type(scenario).__name__}")
+    canal = canal or CanalParams()
+    params = params or ClassicalParams()
+    dt = scenario.dt
+    m = round(step / dt)
+    if not (math.isfinite(step) and m >= 1 and abs(m * dt - step) < 1e-9 * max(step, 1.0)):
+        raise ValueError(f"step must be a whole number (>= 1) of the scenario's dt = {dt:g} s, got {step!r}")
+    if not (math.isfinite(time_limit) and time_limit > 0):
+        raise ValueError(f"time_limit must be > 0 s, got {time_limit!r}")
+    limits = limits or axis_limits(geometry, axis)
+    thr = canal.threshold_of(axis)
+    r = params.scale_rotational * scenario.omega[:, AXIS_INDEX[axis]]
+    a, b, c, dd = _canal_fine(canal, dt)
+    sv = _simulate(a, b, c, dd, r)                        # sensed scaled vehicle, every sample
+    n = len(r) // m                                       # grid intervals; samples after the last are not scored
+    idx = np.arange(n) * m                                # each interval's first sample
+    t0 = time.perf_counter()
+
+    # grid interval i holds d_i over its m samples: x_{i+1} = A^m x_i + Bm d_i; at its last sample
+    # x = A^(m-1) x_i + B(m-1) d_i; the sensed error is C x + D d_i
+    am, al = np.linalg.matrix_power(a, m), np.linalg.matrix_power(a, m - 1)
+    bm, bl = np.zeros(2), np.zeros(2)
+    for k in range(m):
+        bm = a @ bm + b
+        if k == m - 2:
+            bl = bm.copy()
+    cum_r = np.concatenate([[0.0], np.cumsum(r) * dt])    # the reference's angle before sample k: cum_r[k]
+    big_r = cum_r[idx + m]                                # ... at the end of interval i
+    seg = r[: n * m].reshape(n, m)                        # the reference's samples, per interval
+
+    # variables: d (n), x0 (n), x1 (n) canal state at each interval's start, D (n), z (n binaries)
+    nv = 5 * n
+    iv = {"d": 0, "x0": n, "x1": 2 * n, "D": 3 * n, "z": 4 * n}
+    rows, cols, vals, lo, hi = [], [], [], [], []
+    row = 0
+
+    def put(entries, low, high):
+        nonlocal row
+        for col, v in entries:
+            rows.append(row)
+            cols.append(col)
+            vals.append(v)
+        lo.append(low)
+        hi.append(high)
+        row += 1
+
+    for i in range(n - 1):
+        for s in range(2):   # x_{i+1}[s] - A^m x_i - Bm d_i = 0
+            put([(iv[f"x{s}"] + i + 1, 1.0), (iv["x0"] + i, -am[s, 0]), (iv["x1"] + i, -am[s, 1]),
+                 (iv["d"] + i, -bm[s])], 0.0, 0.0)
+    cl = c @ al                                           # the last sample's output row
+    rate = limits.rate if relaxed else limits.rate_pure
+    big_m = (np.maximum(np.abs(sv[idx]), np.abs(sv[idx + m - 1]))
+             + _l1_gain(a, b, c, dd, dt) * rate)
+    thr_m = thr * (1 - THRESHOLD_MARGIN)
+    for i in range(n):       # first and last sample of interval i: |e| <= thr + M_i z_i
+        for row_c, extra in ((c, 0.0), (cl, c @ bl)):
+            e = [(iv["x0"] + i, row_c[0]), (iv["x1"] + i, row_c[1]), (iv["d"] + i, dd + extra)]
+            put(e + [(iv["z"] + i, -big_m[i])], -np.inf, thr_m)
+            put(e + [(iv["z"] + i, big_m[i])], -thr_m, np.inf)
+    # the summed deficit at the end of interval i: D_i = D_(i-1) + dt m d_i (D_(-1) = 0); the angle R_i - D_i
+    put([(iv["D"], 1.0), (iv["d"], -dt * m)], 0.0, 0.0)
+    for i in range(1, n):
+        put([(iv["D"] + i, 1.0), (iv["D"] + i - 1, -1.0), (iv["d"] + i, -dt * m)], 0.0, 0.0)
+
+    if relaxed:
+        rng = np.full(n, limits.range_relaxed)
+    else:
+        # the angle inside interval i is the linear interpolation of its ends (d_i is constant there)
+        # plus the reference's own departure from its chord: within range if the ends are within
+        # range less that departure
+        steps = np.arange(m + 1) / m
+        part = np.concatenate([np.zeros((n, 1)), np.cumsum(seg, axis=1) * dt], axis=1)
+        bend = np.abs(part - part[:, -1:] * steps).max(axis=1)
+        rng = limits.range_pure - np.maximum(bend, np.r_[bend[1:], 0.0])
+        # the rate step between intervals within the acceleration limit: |dr - (d_(i+1) - d_i)| <= A dt
+        dr = r[idx[1:]] - r[idx[1:] - 1]
+        for i in range(n - 1):
+            put([(iv["d"] + i + 1, 1.0), (iv["d"] + i, -1.0)], dr[i] - limits.accel * dt, dr[i] + limits.accel * dt)
+    a_mat = coo_matrix((vals, (rows, cols)), shape=(row, nv)).tocsr()
+    lb = np.concatenate([seg.max(axis=1) - rate, np.full(2 * n, -np.inf), big_r - rng, np.zeros(n)])
+    ub = np.concatenate([seg.min(axis=1) + rate, np.full(2 * n, np.inf), big_r + rng, np.ones(n)])
+    lb[iv["x0"]] = ub[iv["x0"]] = lb[iv["x1"]] = ub[iv["x1"]] = 0.0     # canal at rest at the start
+    cost = np.zeros(nv)
+    cost[iv["z"]:] = 1.0
+    integrality = np.zeros(nv)
+    integrality[iv["z"]:] = 1
+    res = milp(cost, constraints=LinearConstraint(a_mat, lo, hi), integrality=integrality,
+               bounds=Bounds(lb, ub),
+               options={"time_limit": float(time_limit), "mip_rel_gap": mip_rel_gap, "disp": False})
+    seconds = time.perf_counter() - t0
+    if res.x is None:
+        raise RuntimeError(f"the floor's MILP ({axis}, {scenario.name}) found no solution: {res.message}")
+    bound = float(getattr(res, "mip_dual_bound", None) or 0.0)
+    bound = max(bound, 0.0)
+    inc = float(round(res.fun))
+    # an integer objective: a bound above k - 1 means at least k
+    bound_int = float(math.ceil(bound - 1e-6))
+    d_grid = res.x[iv["d"]:iv["d"] + n]
+    d_fine = np.repeat(d_grid, m)
+    e_fine = _simulate(a, b, c, dd, d_fine)
+    w_fine = r[: n * m] - d_fine
+    angle_fine = np.cumsum(w_fine) * dt
+    angle = big_r - res.x[iv["D"]:iv["D"] + n]
+    gap = 0.0 if inc == 0 else (inc - bound_int) / inc
+    return FloorResult(axis=axis, scenario=scenario.name, floor=bound_int / n, incumbent=inc / n,
+                       fine_fraction=float(np.mean(np.abs(e_fine) > thr)), status=str(res.message),
+                       optimal=res.status == 0, gap=float(gap), seconds=seconds, binaries=n, relaxed=relaxed,
+                       limits=limits,
+                       step=m * dt, t=scenario.t[idx].copy(), angle=angle, rate=w_fine[idx],
+                       angle_peak=float(np.abs(angle_fine).max()), rate_peak=float(np.abs(w_fine).max()),
+                       above=res.x[iv["z"]:] > 0.5, vehicle_fraction=float(np.mean(np.abs(sv) > thr)))
