@@ -191,11 +191,13 @@ def build_parser() -> argparse.ArgumentParser:
     sb.add_argument("--sweep", type=_nonneg_int, default=1000, help="speed: parameter sets in the sweep (0: none)")
     add_file_options(sb)
     sb.set_defaults(func=_bench)
+    from hexmca.floor import add_parser as add_floor_parser
     from hexmca.params_file import add_parser as add_params_parser
     from hexmca.stream.cli import add_parser as add_stream_parser
     from hexmca.tune.cli import add_parser as add_tune_parser
     from hexmca.view import add_parser as add_view_parser
 
+    add_floor_parser(sub)
     add_params_parser(sub)
     add_stream_parser(sub)
     add_tune_parser(sub)

@@ -42,7 +42,6 @@ metric scores an MCA.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -94,8 +93,8 @@ def _relaxed_reach(geometry: PlatformGeometry, k: int, sign: float, start: float
     best = start
     rng = np.random.default_rng(0)
     starts = [np.zeros(6)] + [np.r_[rng.uniform(-0.03, 0.03, 3), rng.uniform(-0.03, 0.03, 3)] for _ in range(4)]
-    for q0 in starts:
-        q0 = q0.copy()
+    for offset in starts:
+        q0 = offset.copy()
         q0[k] = sign * start * 0.98
         res = minimize(lambda q: -sign * q[k], q0, method="SLSQP",
                        constraints=[{"type": "ineq", "fun": lambda q: _margins(geometry, q)}],
@@ -150,6 +149,7 @@ class FloorResult:
     t: np.ndarray            # (n,) each grid interval's start, s
     angle: np.ndarray        # (n,) the best motion's angle at each interval's end, rad
     rate: np.ndarray         # (n,) its rate at each interval's start, rad/s
+    fine_angle: np.ndarray   # its angle at every scored sample of the scenario, rad
     angle_peak: float        # its largest |angle| over every sample, rad
     rate_peak: float         # its largest |rate| over every sample, rad/s
     above: np.ndarray        # (n,) bool, intervals counted above the threshold
@@ -172,10 +172,10 @@ def _simulate(a, b, c, d, u) -> np.ndarray:
     return y
 
 
-def _l1_gain(a, b, c, d, dt) -> float:
+def _l1_gain(a, b, c, d, dt, tau) -> float:
     """Sum of |impulse response| of the discrete canal (a bound on its output
-    over the bound of its input), over 20 of its slowest time constants."""
-    n = int(math.ceil(20 * 30.0 / dt))
+    over the bound of its input), over 20 of its slowest time constant ``tau``."""
+    n = math.ceil(20 * tau / dt)
     x = b.copy()
     total = abs(d)
     for _ in range(n):
@@ -264,7 +264,7 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     cl = c @ al                                           # the last sample's output row
     rate = limits.rate if relaxed else limits.rate_pure
     big_m = (np.maximum(np.abs(sv[idx]), np.abs(sv[idx + m - 1]))
-             + _l1_gain(a, b, c, dd, dt) * rate)
+             + _l1_gain(a, b, c, dd, dt, max(canal.tau_1, canal.tau_b)) * rate)
     thr_m = thr * (1 - THRESHOLD_MARGIN)
     for i in range(n):       # first and last sample of interval i: |e| <= thr + M_i z_i
         for row_c, extra in ((c, 0.0), (cl, c @ bl)):
@@ -321,5 +321,124 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
                        optimal=res.status == 0, gap=float(gap), seconds=seconds, binaries=n, relaxed=relaxed,
                        limits=limits,
                        step=m * dt, t=scenario.t[idx].copy(), angle=angle, rate=w_fine[idx],
-                       angle_peak=float(np.abs(angle_fine).max()), rate_peak=float(np.abs(w_fine).max()),
+                       fine_angle=angle_fine, angle_peak=float(np.abs(angle_fine).max()),
+                       rate_peak=float(np.abs(w_fine).max()),
                        above=res.x[iv["z"]:] > 0.5, vehicle_fraction=float(np.mean(np.abs(sv) > thr)))
+
+
+# ---------------------------------------------------------------- command line
+
+FLOOR_MCAS = ("classical", "adaptive_joint", "mpc")
+
+
+def add_parser(subparsers) -> None:
+    """``hexmca floor``: the floor per rotational axis and scenario beside what MCAs achieve."""
+    from hexmca.cli import ALL_MCA_CHOICES, _positive, add_file_options
+
+    sp = subparsers.add_parser("floor", help="the least time with sensed rotational-rate error above the canal "
+                                             "threshold any platform motion could achieve, beside the MCAs'")
+    sp.add_argument("--scenario", action="extend", nargs="+", metavar="CSV",
+                    help="scenario CSV files (default: the two shipped drives)")
+    sp.add_argument("--axis", action="extend", nargs="+", choices=ROTATIONAL, metavar="AXIS",
+                    help="rotational axes (of roll, pitch, yaw; default: all three)")
+    sp.add_argument("--mca", action="extend", nargs="+", choices=ALL_MCA_CHOICES, metavar="NAME",
+                    help=f"MCAs to run beside the floor (default: {', '.join(FLOOR_MCAS)})")
+    sp.add_argument("--step", type=_positive, default=0.1, help="the grid, s (default 0.1)")
+    sp.add_argument("--time-limit", type=_positive, default=60.0,
+                    help="HiGHS's time limit per MILP, s (default 60; its best bound is still a floor)")
+    add_file_options(sp)
+    sp.set_defaults(func=_main)
+
+
+def _scenarios(paths):
+    from hexmca.mca import DEFAULT_DT
+    from hexmca.scenario import load_shipped, read_scenario
+    from hexmca.scenario.shipped import SHIPPED
+
+    if not paths:
+        return [load_shipped(name, dt=DEFAULT_DT) for name in SHIPPED]
+    return [read_scenario(p, dt=DEFAULT_DT) for p in paths]
+
+
+def _label(scenario: Scenario) -> str:
+    from pathlib import Path
+
+    return Path(scenario.name).stem
+
+
+def _main(args) -> int:
+    import hexmca
+    from hexmca.cli import UsageError, file_kwargs
+    from hexmca.metrics import perception
+
+    def log(msg):
+        print(msg, file=sys.stderr, flush=True)
+
+    kw = file_kwargs(args)
+    axes = tuple(dict.fromkeys(args.axis or ROTATIONAL))
+    mcas = tuple(dict.fromkeys(args.mca or FLOOR_MCAS))
+    geometry = kw.get("geometry") or default_geometry()
+    canal, params = kw.get("canal_params"), kw.get("params")
+    limits = {}
+    for ax in axes:
+        log(f"floor: {ax} limits of platform {geometry.name}")
+        limits[ax] = axis_limits(geometry, ax)
+    rows = []
+    for sc in _scenarios(args.scenario):
+        achieved = {}
+        for name in mcas:
+            log(f"floor: {sc.name}: running {name}")
+            res = hexmca.simulate(hexmca.build(name, **kw), sc)
+            per = perception(res)
+            achieved[name] = {ax: per.get(f"av_{'xyz'[AXIS_INDEX[ax]]}_above", float("nan")) for ax in axes}
+        for ax in axes:
+            out = {}
+            for relaxed in (True, False):
+                log(f"floor: {sc.name}: {ax}, {'any motion (relaxed limits)' if relaxed else 'pure rotation'} "
+                    f"(MILP, time limit {args.time_limit:g} s)")
+                try:
+                    out[relaxed] = perception_floor(sc, ax, geometry, canal, params, step=args.step,
+                                                    time_limit=args.time_limit, limits=limits[ax], relaxed=relaxed)
+                except ValueError as exc:
+                    raise UsageError(str(exc)) from None
+            rows.append((_label(sc), ax, out[True], out[False], _motion_check(out[False], sc, geometry),
+                         {n: achieved[n][ax] for n in mcas}))
+    print(format_floor(rows, mcas, geometry, limits))
+    return 0
+
+
+def format_floor(rows, mcas, geometry: PlatformGeometry, limits: dict) -> str:
+    """The table of ``hexmca floor``: per scenario and axis the floor (relaxed
+    limits), the pure rotation found, and each MCA's fraction above threshold."""
+    lines = [f"Perception floor: time with the sensed rate error above the canal threshold (platform {geometry.name})",
+             "axis   range pure / relaxed deg   rate pure / relaxed deg/s   accel pure deg/s^2"]
+    for ax, lim in limits.items():
+        lines.append(f"{ax:<6} {math.degrees(lim.range_pure):>10.2f} / {math.degrees(lim.range_relaxed):<12.2f}"
+                     f"{math.degrees(lim.rate_pure):>10.1f} / {math.degrees(lim.rate):<14.1f}"
+                     f"{math.degrees(lim.accel):>8.1f}")
+    width = max(16, *(len(r[0]) + 1 for r in rows))
+    head = (f"{'scenario':<{width}}{'axis':<7}{'floor':>8}{'gap':>7}{'s':>6}{'pure rot.':>10}{'gap':>7}{'s':>6}"
+            f"{'disp.':>7}{'viol.':>6}" + "".join(f"{n:>16}" for n in mcas))
+    lines += ["", head]
+    for name, ax, rel, pure, (disp, viol), achieved in rows:
+        lines.append(f"{name:<{width}}{ax:<7}{100 * rel.floor:>7.2f}%{100 * rel.gap:>6.1f}%{rel.seconds:>6.1f}"
+                     f"{100 * pure.fine_fraction:>9.2f}%{100 * pure.gap:>6.1f}%{pure.seconds:>6.1f}"
+                     f"{disp:>7.3f}{viol:>6d}" + "".join(f"{100 * achieved[n]:>15.2f}%" for n in mcas))
+    lines += ["floor: HiGHS's best bound with the relaxed limits (range with the other five coordinates free, rate at "
+              "its best angle, no acceleration limit), a floor for any motion on the grid; gap: its MIP gap; s: solve "
+              "time; pure rot.: the best pure rotation within the pure limits, scored on every sample (an achievable "
+              "value); disp., viol.: its largest normalised displacement and samples beyond any limit (inverse "
+              "kinematics); MCAs: metrics perception av_c_above (docs/floor.md)"]
+    return "\n".join(lines)
+
+
+def _motion_check(result: FloorResult, scenario: Scenario, geometry: PlatformGeometry) -> tuple[float, int]:
+    """(largest normalised displacement, samples beyond any limit) of the pure
+    rotation found, by the inverse kinematics of every sample."""
+    from hexmca.metrics import leg_limit_check
+
+    poses = np.zeros((result.fine_angle.size, 6))
+    poses[:, 3 + AXIS_INDEX[result.axis]] = result.fine_angle
+    ik = inverse_kinematics(geometry, poses)
+    chk = leg_limit_check(ik.lengths.T, scenario.dt, geometry)
+    return float(ik.displacement.max()), int((chk["bad"] | (ik.displacement > 1.0)).sum())
