@@ -42,7 +42,9 @@ metric scores an MCA.
 """
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import sys
 import time
 from dataclasses import dataclass
@@ -58,6 +60,10 @@ THRESHOLD_MARGIN = 1e-6
 """The MILP holds the sensed error within threshold * (1 - this), so that a
 motion at its threshold within HiGHS's feasibility tolerance (1e-7) is not
 above it by the metric's strict ``>``."""
+
+RANGE_MARGIN = 1e-5
+"""rad: the pure rotation's range less this, for HiGHS's feasibility
+tolerance summed along the angle's recursion."""
 
 AXIS_INDEX = {"roll": 0, "pitch": 1, "yaw": 2}
 """Rotational axis -> its column of ``Scenario.omega`` (the pose index is 3 + this)."""
@@ -172,16 +178,50 @@ def _simulate(a, b, c, d, u) -> np.ndarray:
     return y
 
 
-def _l1_gain(a, b, c, d, dt, tau) -> float:
-    """Sum of |impulse response| of the discrete canal (a bound on its output
-    over the bound of its input), over 20 of its slowest time constant ``tau``."""
-    n = math.ceil(20 * tau / dt)
-    x = b.copy()
-    total = abs(d)
-    for _ in range(n):
-        total += abs(c @ x)
-        x = a @ x
-    return float(total)
+def _l1_bound(a, b, c, d) -> float:
+    """An upper bound on the sum of |impulse response| of a discrete 2-state
+    SISO system with real eigenvalues in (0, 1) (the canal: ZOH of two real
+    poles), so that |output| <= this times max |input|: with
+    ``y_k = sum_j g_j l_j^(k-1)`` (k >= 1), ``|d| + sum_j |g_j| / (1 - l_j)``;
+    for a repeated eigenvalue ``l`` (A = l I + N), ``|d| + |c b| / (1 - l) +
+    |c N b| / (1 - l)^2``."""
+    lam, vec = np.linalg.eig(a)
+    if np.iscomplexobj(lam) or not np.all((lam.real > 0) & (lam.real < 1)):
+        raise ValueError(f"the canal model's discrete poles must be real in (0, 1), got {lam}")
+    lam = lam.real
+    if abs(lam[0] - lam[1]) > 1e-9 * max(abs(lam)):
+        g = (c @ vec) * np.linalg.solve(vec, b)
+        return float(abs(d) + np.sum(np.abs(g) / (1 - lam)))
+    lm = float(lam.mean())
+    nil = a - lm * np.eye(2)
+    return float(abs(d) + abs(c @ b) / (1 - lm) + abs(c @ nil @ b) / (1 - lm) ** 2)
+
+
+@contextlib.contextmanager
+def _solver_output_to_stderr():
+    """HiGHS writes an occasional internal line to the C stdout even with
+    ``disp=False``; send it to stderr (progress), so stdout keeps the results."""
+    sys.stdout.flush()
+    try:
+        out = sys.__stdout__.fileno() if sys.__stdout__ is not None else 1
+        saved = os.dup(out)
+    except (OSError, ValueError):
+        yield
+        return
+    try:
+        os.dup2(2, out)
+        yield
+    finally:
+        os.dup2(saved, out)
+        os.close(saved)
+
+
+def grid_samples(step: float, dt: float) -> int:
+    """Samples per grid step; ``ValueError`` unless ``step`` is a whole number of ``dt``."""
+    m = round(step / dt) if math.isfinite(step) and step > 0 else 0
+    if not (m >= 1 and abs(m * dt - step) < 1e-9 * max(step, 1.0)):
+        raise ValueError(f"step must be a whole number (>= 1) of the scenario's dt = {dt:g} s, got {step!r}")
+    return m
 
 
 def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGeometry | None = None,
@@ -215,9 +255,9 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     canal = canal or CanalParams()
     params = params or ClassicalParams()
     dt = scenario.dt
-    m = round(step / dt)
-    if not (math.isfinite(step) and m >= 1 and abs(m * dt - step) < 1e-9 * max(step, 1.0)):
-        raise ValueError(f"step must be a whole number (>= 1) of the scenario's dt = {dt:g} s, got {step!r}")
+    m = grid_samples(step, dt)
+    if len(scenario.t) < 2 * m:
+        raise ValueError(f"the scenario ({len(scenario.t)} samples) is shorter than two grid steps of {step:g} s")
     if not (math.isfinite(time_limit) and time_limit > 0):
         raise ValueError(f"time_limit must be > 0 s, got {time_limit!r}")
     limits = limits or axis_limits(geometry, axis)
@@ -264,7 +304,7 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     cl = c @ al                                           # the last sample's output row
     rate = limits.rate if relaxed else limits.rate_pure
     big_m = (np.maximum(np.abs(sv[idx]), np.abs(sv[idx + m - 1]))
-             + _l1_gain(a, b, c, dd, dt, max(canal.tau_1, canal.tau_b)) * rate)
+             + _l1_bound(a, b, c, dd) * rate)
     thr_m = thr * (1 - THRESHOLD_MARGIN)
     for i in range(n):       # first and last sample of interval i: |e| <= thr + M_i z_i
         for row_c, extra in ((c, 0.0), (cl, c @ bl)):
@@ -285,7 +325,7 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
         steps = np.arange(m + 1) / m
         part = np.concatenate([np.zeros((n, 1)), np.cumsum(seg, axis=1) * dt], axis=1)
         bend = np.abs(part - part[:, -1:] * steps).max(axis=1)
-        rng = limits.range_pure - np.maximum(bend, np.r_[bend[1:], 0.0])
+        rng = limits.range_pure - RANGE_MARGIN - np.maximum(bend, np.r_[bend[1:], 0.0])
         # the rate step between intervals within the acceleration limit: |dr - (d_(i+1) - d_i)| <= A dt
         dr = r[idx[1:]] - r[idx[1:] - 1]
         for i in range(n - 1):
@@ -298,9 +338,10 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     cost[iv["z"]:] = 1.0
     integrality = np.zeros(nv)
     integrality[iv["z"]:] = 1
-    res = milp(cost, constraints=LinearConstraint(a_mat, lo, hi), integrality=integrality,
-               bounds=Bounds(lb, ub),
-               options={"time_limit": float(time_limit), "mip_rel_gap": mip_rel_gap, "disp": False})
+    with _solver_output_to_stderr():
+        res = milp(cost, constraints=LinearConstraint(a_mat, lo, hi), integrality=integrality,
+                   bounds=Bounds(lb, ub),
+                   options={"time_limit": float(time_limit), "mip_rel_gap": mip_rel_gap, "disp": False})
     seconds = time.perf_counter() - t0
     if res.x is None:
         raise RuntimeError(f"the floor's MILP ({axis}, {scenario.name}) found no solution: {res.message}")
@@ -375,6 +416,12 @@ def _main(args) -> int:
         print(msg, file=sys.stderr, flush=True)
 
     kw = file_kwargs(args)
+    scenarios = _scenarios(args.scenario)
+    try:
+        for sc in scenarios:
+            grid_samples(args.step, sc.dt)
+    except ValueError as exc:
+        raise UsageError(f"--step: {exc}") from None
     axes = tuple(dict.fromkeys(args.axis or ROTATIONAL))
     mcas = tuple(dict.fromkeys(args.mca or FLOOR_MCAS))
     geometry = kw.get("geometry") or default_geometry()
@@ -384,7 +431,7 @@ def _main(args) -> int:
         log(f"floor: {ax} limits of platform {geometry.name}")
         limits[ax] = axis_limits(geometry, ax)
     rows = []
-    for sc in _scenarios(args.scenario):
+    for sc in scenarios:
         achieved = {}
         for name in mcas:
             log(f"floor: {sc.name}: running {name}")
