@@ -43,11 +43,11 @@ metric scores an MCA.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import os
 import sys
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -69,7 +69,7 @@ AXIS_INDEX = {"roll": 0, "pitch": 1, "yaw": 2}
 """Rotational axis -> its column of ``Scenario.omega`` (the pose index is 3 + this)."""
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class AxisLimits:
     """The platform's limits on one rotational axis (rad, rad/s)."""
 
@@ -135,7 +135,7 @@ def axis_limits(geometry: PlatformGeometry | None = None, axis: str = "yaw") -> 
                       float(0.5 * lim.leg_acceleration / col.max()))
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class FloorResult:
     """The floor of one axis of one scenario (fractions of the time; rad, rad/s)."""
 
@@ -385,6 +385,9 @@ def add_parser(subparsers) -> None:
     sp.add_argument("--mca", action="extend", nargs="+", choices=ALL_MCA_CHOICES, metavar="NAME",
                     help=f"MCAs to run beside the floor (default: {', '.join(FLOOR_MCAS)})")
     sp.add_argument("--step", type=_positive, default=0.1, help="the grid, s (default 0.1)")
+    sp.add_argument("--range-deg", type=_positive, default=None,
+                    help="the range on every axis instead of the platform's, deg (both the pure and the relaxed; "
+                         "the pure rotation's limit check still uses the platform)")
     sp.add_argument("--time-limit", type=_positive, default=60.0,
                     help="HiGHS's time limit per MILP, s (default 60; its best bound is still a floor)")
     add_file_options(sp)
@@ -430,6 +433,9 @@ def _main(args) -> int:
     for ax in axes:
         log(f"floor: {ax} limits of platform {geometry.name}")
         limits[ax] = axis_limits(geometry, ax)
+        if args.range_deg is not None:
+            rng = math.radians(args.range_deg)
+            limits[ax] = dataclasses.replace(limits[ax], range_pure=rng, range_relaxed=rng)
     rows = []
     for sc in scenarios:
         achieved = {}
