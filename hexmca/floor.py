@@ -145,6 +145,7 @@ class FloorResult:
     incumbent: float         # the best motion found, over the grid points
     fine_fraction: float     # that motion scored on every sample of the scenario, as the metric scores an MCA
     status: str              # HiGHS's message
+    status_code: int         # scipy's milp status: 0 optimal, 1 iteration or time limit
     optimal: bool            # solved to optimality (floor == incumbent up to the MIP gap)
     gap: float               # (incumbent - floor) / incumbent, 0 when both are 0
     seconds: float
@@ -359,6 +360,7 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     gap = 0.0 if inc == 0 else (inc - bound_int) / inc
     return FloorResult(axis=axis, scenario=scenario.name, floor=bound_int / n, incumbent=inc / n,
                        fine_fraction=float(np.mean(np.abs(e_fine) > thr)), status=str(res.message),
+                       status_code=int(res.status),
                        optimal=res.status == 0, gap=float(gap), seconds=seconds, binaries=n, relaxed=relaxed,
                        limits=limits,
                        step=m * dt, t=scenario.t[idx].copy(), angle=angle, rate=w_fine[idx],
@@ -460,6 +462,10 @@ def _main(args) -> int:
     return 0
 
 
+def _state(result: FloorResult) -> str:
+    return "opt" if result.optimal else "lim" if result.status_code == 1 else "?"
+
+
 def format_floor(rows, mcas, geometry: PlatformGeometry, limits: dict) -> str:
     """The table of ``hexmca floor``: per scenario and axis the floor (relaxed
     limits), the pure rotation found, and each MCA's fraction above threshold."""
@@ -470,18 +476,20 @@ def format_floor(rows, mcas, geometry: PlatformGeometry, limits: dict) -> str:
                      f"{math.degrees(lim.rate_pure):>10.1f} / {math.degrees(lim.rate):<14.1f}"
                      f"{math.degrees(lim.accel):>8.1f}")
     width = max(16, *(len(r[0]) + 1 for r in rows))
-    head = (f"{'scenario':<{width}}{'axis':<7}{'floor':>8}{'gap':>7}{'s':>6}{'pure rot.':>10}{'gap':>7}{'s':>6}"
-            f"{'disp.':>7}{'viol.':>6}" + "".join(f"{n:>16}" for n in mcas))
+    head = (f"{'scenario':<{width}}{'axis':<7}{'floor':>8}{'gap':>7}{'s':>6}{'':>4}{'pure rot.':>10}{'gap':>7}"
+            f"{'s':>6}{'':>4}{'disp.':>7}{'viol.':>6}" + "".join(f"{n:>16}" for n in mcas))
     lines += ["", head]
     for name, ax, rel, pure, (disp, viol), achieved in rows:
         lines.append(f"{name:<{width}}{ax:<7}{100 * rel.floor:>7.2f}%{100 * rel.gap:>6.1f}%{rel.seconds:>6.1f}"
-                     f"{100 * pure.fine_fraction:>9.2f}%{100 * pure.gap:>6.1f}%{pure.seconds:>6.1f}"
+                     f"{_state(rel):>4}{100 * pure.fine_fraction:>9.2f}%{100 * pure.gap:>6.1f}%{pure.seconds:>6.1f}"
+                     f"{_state(pure):>4}"
                      f"{disp:>7.3f}{viol:>6d}" + "".join(f"{100 * achieved[n]:>15.2f}%" for n in mcas))
-    lines += ["floor: HiGHS's best bound with the relaxed limits (range with the other five coordinates free, rate at "
-              "its best angle, no acceleration limit), a floor for any motion on the grid; gap: its MIP gap; s: solve "
-              "time; pure rot.: the best pure rotation within the pure limits, scored on every sample (an achievable "
-              "value); disp., viol.: its largest normalised displacement and samples beyond any limit (inverse "
-              "kinematics); MCAs: metrics perception av_c_above (docs/floor.md)"]
+    lines += ["floor: HiGHS's best bound with the relaxed limits (range with the other five coordinates free, "
+              "rate at its best angle, no acceleration limit), a floor for any motion on the grid; gap: its MIP gap "
+              "(over whole intervals); s: solve time; opt: solved to optimality, lim: stopped at the time limit "
+              "(the bound still a floor); pure rot.: the best pure rotation within the pure limits, scored on every "
+              "sample (an achievable value); disp., viol.: its largest normalised displacement and samples beyond "
+              "any limit (inverse kinematics); MCAs: metrics perception av_c_above (docs/floor.md)"]
     return "\n".join(lines)
 
 
