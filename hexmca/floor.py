@@ -13,32 +13,33 @@ over the platform's motion as a mixed-integer linear programme
 (``scipy.optimize.milp``, HiGHS):
 
 * **decision**: the rate deficit ``d = r - w`` (the scaled vehicle rate ``r``
-  less the platform's rate ``w`` about the axis), piecewise linear on a grid of
-  ``step`` s (its values at the grid points are the variables); the
-  platform's rate ``w = r - d`` keeps every sample of the reference between
-  the grid points;
+  less the platform's rate ``w`` about the axis), held over each interval of
+  a grid of ``step`` s (zero-order hold; its values are the variables); the
+  platform's rate ``w = r - d`` keeps every sample of the reference;
 * **model**: pure rotation about the axis, body rate = Euler-angle rate
-  (exact for a motion on that axis alone; the error of other motion at the
-  same time is bounded in docs/floor.md); the sensed error is the canal model
-  of ``d`` (linear), the metric's own discrete model (ZOH at the scenario's
-  ``dt``) run through the fine samples of each grid interval, so at the grid
-  points it is the metric's sensed error exactly; the angle is the platform
-  rate summed over the samples (rectangle rule) from 0 at the start;
-* **constraints**, at the grid points: ``|angle| <= range``,
-  ``|w| <= rate_limit`` (:func:`axis_limits`: the largest angle reachable on
-  the axis within every leg and passive-joint limit, the other five
-  coordinates free to help, a relaxation; the leg speed through the Jacobian);
-* **objective**: the number of grid points whose sensed error is above the
-  threshold, one binary each with an exact big-M (no feasible motion is cut
-  off), over the number of grid points. Where the scaled vehicle's sensed
-  rate is below the threshold a still platform is below it too; there the
-  binaries are still kept, since a platform that moves fast to regain its
-  range can be above it.
+  (exact for a motion on that axis alone; docs/floor.md bounds the error for
+  other motion at the same time); the sensed error is the canal model of
+  ``d`` (linear), the metric's own discrete model (ZOH at the scenario's
+  ``dt``) stepped through each interval's samples; the angle is the platform
+  rate summed over the samples from 0 at the start;
+* **constraints**: ``|angle| <= range`` and ``|w| <= rate`` from
+  :func:`axis_limits`, either relaxed (the range with the other five
+  coordinates free, the rate at its most favourable angle, no acceleration
+  limit, the angle at the interval ends: a floor for any motion) or the pure
+  rotation's (its range at every sample, its rate and acceleration at every
+  angle: the motion found is within every limit);
+* **objective**: the number of intervals counted above the threshold, one
+  binary each, the sensed error held within the threshold at the interval's
+  first and last sample unless it is 1, with an exact big-M (no feasible
+  motion is cut off), over the number of intervals. The binaries are kept
+  where the scaled vehicle's sensed rate is below the threshold too: a
+  platform that moves fast to regain its range can be above it there.
 
 HiGHS reports its best bound, which is a valid floor of the grid problem
-even when it stops at its time limit, and the best motion it found; the motion
-is also scored on every sample of the scenario (``fine_fraction``), as the
-metric scores an MCA.
+even when it stops at its time limit, and the best motion it found, which is
+also scored on every sample of the scenario (``fine_fraction``), as the
+metric scores an MCA. ``hexmca floor`` (:func:`add_parser`) prints both, per
+rotational axis and scenario, beside what MCAs achieve.
 """
 from __future__ import annotations
 
@@ -229,7 +230,7 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
                      canal: CanalParams | None = None, params: ClassicalParams | None = None,
                      step: float = 0.1, time_limit: float = 60.0, limits: AxisLimits | None = None,
                      relaxed: bool = True, mip_rel_gap: float = 1e-4) -> FloorResult:
-    """The least fraction of the time (grid points) with the sensed rate error
+    """The least fraction of the time (grid intervals) with the sensed rate error
     about ``axis`` above the canal threshold that any motion within the
     platform's range and rate limits could achieve (module doc; docs/floor.md).
 
@@ -244,7 +245,10 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     any motion of the platform); ``False``: the pure rotation's range, rate
     and acceleration limits, every sample's angle within the range (the motion
     found is within every leg and passive-joint limit, so its
-    ``fine_fraction`` is achievable).
+    ``fine_fraction`` is achievable). ``mip_rel_gap``: HiGHS's relative gap
+    at which it stops. With no motion found within the time limit the bound
+    is still returned, the motion's fields NaN; ``ValueError`` when the
+    limits cannot be met at all.
     """
     from scipy.optimize import Bounds, LinearConstraint, milp
     from scipy.sparse import coo_matrix
@@ -339,34 +343,43 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     cost[iv["z"]:] = 1.0
     integrality = np.zeros(nv)
     integrality[iv["z"]:] = 1
+    bad = np.flatnonzero(lb > ub)
+    if bad.size:
+        i = int(bad[0]) % n
+        raise ValueError(f"the {axis} limits cannot be met on {scenario.name} at t = {scenario.t[idx[i]]:g} s: "
+                         f"the range ({math.degrees(rng[i]):.3g} deg left) or the rate "
+                         f"limit ({rate:.3g} rad/s) is below what the reference alone needs within one "
+                         f"{m * dt:g} s interval")
     with _solver_output_to_stderr():
         res = milp(cost, constraints=LinearConstraint(a_mat, lo, hi), integrality=integrality,
                    bounds=Bounds(lb, ub),
                    options={"time_limit": float(time_limit), "mip_rel_gap": mip_rel_gap, "disp": False})
     seconds = time.perf_counter() - t0
-    if res.x is None:
-        raise RuntimeError(f"the floor's MILP ({axis}, {scenario.name}) found no solution: {res.message}")
+    if res.status == 2:
+        raise ValueError(f"the {axis} limits cannot be met on {scenario.name}: {res.message}")
     bound = float(getattr(res, "mip_dual_bound", None) or 0.0)
     bound = max(bound, 0.0)
-    inc = float(round(res.fun))
     # an integer objective: a bound above k - 1 means at least k
     bound_int = float(math.ceil(bound - 1e-6))
-    d_grid = res.x[iv["d"]:iv["d"] + n]
+    x = res.x if res.x is not None else np.full(nv, np.nan)    # no motion found within the time limit
+    inc = float(round(res.fun)) if res.x is not None else math.nan
+    d_grid = x[iv["d"]:iv["d"] + n]
     d_fine = np.repeat(d_grid, m)
     e_fine = _simulate(a, b, c, dd, d_fine)
     w_fine = r[: n * m] - d_fine
     angle_fine = np.cumsum(w_fine) * dt
-    angle = big_r - res.x[iv["D"]:iv["D"] + n]
+    angle = big_r - x[iv["D"]:iv["D"] + n]
     gap = 0.0 if inc == 0 else (inc - bound_int) / inc
     return FloorResult(axis=axis, scenario=scenario.name, floor=bound_int / n, incumbent=inc / n,
-                       fine_fraction=float(np.mean(np.abs(e_fine) > thr)), status=str(res.message),
+                       fine_fraction=float(np.mean(np.abs(e_fine) > thr)) if res.x is not None else math.nan,
+                       status=str(res.message),
                        status_code=int(res.status),
                        optimal=res.status == 0, gap=float(gap), seconds=seconds, binaries=n, relaxed=relaxed,
                        limits=limits,
                        step=m * dt, t=scenario.t[idx].copy(), angle=angle, rate=w_fine[idx],
                        fine_angle=angle_fine, angle_peak=float(np.abs(angle_fine).max()),
                        rate_peak=float(np.abs(w_fine).max()),
-                       above=res.x[iv["z"]:] > 0.5, vehicle_fraction=float(np.mean(np.abs(sv) > thr)))
+                       above=x[iv["z"]:] > 0.5, vehicle_fraction=float(np.mean(np.abs(sv) > thr)))
 
 
 # ---------------------------------------------------------------- command line
@@ -498,6 +511,8 @@ def _motion_check(result: FloorResult, scenario: Scenario, geometry: PlatformGeo
     rotation found, by the inverse kinematics of every sample."""
     from hexmca.metrics import leg_limit_check
 
+    if not np.all(np.isfinite(result.fine_angle)):
+        return math.nan, 0
     poses = np.zeros((result.fine_angle.size, 6))
     poses[:, 3 + AXIS_INDEX[result.axis]] = result.fine_angle
     ik = inverse_kinematics(geometry, poses)

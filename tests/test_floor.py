@@ -112,6 +112,9 @@ def test_bad_input_names_the_field():
         perception_floor(sc, "yaw", step=0.015)
     with pytest.raises(ValueError, match="time_limit"):
         perception_floor(sc, "yaw", time_limit=float("nan"))
+    tiny = AxisLimits("yaw", 1e-6, 1e-6, 1.0, 1.0, 1.0)      # less than the reference turns within 0.1 s
+    with pytest.raises(ValueError, match="cannot be met"):
+        perception_floor(sc, "yaw", limits=tiny, relaxed=False)
 
 
 def test_cli_bad_step_is_one_line(capsys):
