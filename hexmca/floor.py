@@ -1,0 +1,520 @@
+"""The perception floor: the least time with a sensed rotational-rate error
+above the canal threshold that any platform motion within the platform's
+limits could achieve on one axis of a scenario (docs/floor.md).
+
+Every MCA is scored on the fraction of the time its sensed angular-rate error
+is above the canal threshold (``metrics.json`` ``perception.av_c_above``,
+:mod:`hexmca.metrics`): the sensed vehicle rate (the vehicle's rate times the
+rotational scale factor, ``ClassicalParams.scale_rotational``, through the
+canal model ``canal_tf``, Eq. 11) against the sensed platform rate (the
+platform's body rate through the same model), thresholds per axis
+``CanalParams.threshold_of``. :func:`perception_floor` minimises that fraction
+over the platform's motion as a mixed-integer linear programme
+(``scipy.optimize.milp``, HiGHS):
+
+* **decision**: the rate deficit ``d = r - w`` (the scaled vehicle rate ``r``
+  less the platform's rate ``w`` about the axis), held over each interval of
+  a grid of ``step`` s (zero-order hold; its values are the variables); the
+  platform's rate ``w = r - d`` keeps every sample of the reference;
+* **model**: pure rotation about the axis, body rate = Euler-angle rate
+  (exact for a motion on that axis alone; docs/floor.md bounds the error for
+  other motion at the same time); the sensed error is the canal model of
+  ``d`` (linear), the metric's own discrete model (ZOH at the scenario's
+  ``dt``) stepped through each interval's samples; the angle is the platform
+  rate summed over the samples from 0 at the start;
+* **constraints**: ``|angle| <= range`` and ``|w| <= rate`` from
+  :func:`axis_limits`, either relaxed (the range with the other five
+  coordinates free, the rate at its most favourable angle, no acceleration
+  limit, the angle at the interval ends: a floor for any motion) or the pure
+  rotation's (its range at every sample, its rate and acceleration at every
+  angle: the motion found is within every limit);
+* **objective**: the number of intervals counted above the threshold, one
+  binary each, the sensed error held within the threshold at the interval's
+  first and last sample unless it is 1, with an exact big-M (no feasible
+  motion is cut off), over the number of intervals. The binaries are kept
+  where the scaled vehicle's sensed rate is below the threshold too: a
+  platform that moves fast to regain its range can be above it there.
+
+HiGHS reports its best bound, which is a valid floor of the grid problem
+even when it stops at its time limit, and the best motion it found, which is
+also scored on every sample of the scenario (``fine_fraction``), as the
+metric scores an MCA. ``hexmca floor`` (:func:`add_parser`) prints both, per
+rotational axis and scenario, beside what MCAs achieve.
+"""
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+from hexmca.parameters import CanalParams, ClassicalParams
+from hexmca.platform import PlatformGeometry, default_geometry, inverse_kinematics, jacobian, reach_along
+from hexmca.scenario.io import Scenario
+from hexmca.signals import ROTATIONAL
+
+THRESHOLD_MARGIN = 1e-6
+"""The MILP holds the sensed error within threshold * (1 - this), so that a
+motion at its threshold within HiGHS's feasibility tolerance (1e-7) is not
+above it by the metric's strict ``>``."""
+
+RANGE_MARGIN = 1e-5
+"""rad: the pure rotation's range less this, for HiGHS's feasibility
+tolerance summed along the angle's recursion."""
+
+AXIS_INDEX = {"roll": 0, "pitch": 1, "yaw": 2}
+"""Rotational axis -> its column of ``Scenario.omega`` (the pose index is 3 + this)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class AxisLimits:
+    """The platform's limits on one rotational axis (rad, rad/s)."""
+
+    axis: str
+    range_pure: float        # largest |angle| of the pure rotation, the smaller of its two directions
+    range_relaxed: float     # largest |angle| with the other five coordinates free, the larger direction
+    rate: float              # largest |rate| of the pure rotation within the leg speed limit at some angle
+    rate_pure: float         # |rate| within the leg speed limit at every angle, and whose curvature term
+    #                          (dJ/dangle rate^2) uses at most half the leg acceleration limit
+    accel: float             # |angular acceleration| that uses the other half at every angle
+
+
+def _margins(geometry: PlatformGeometry, q: np.ndarray) -> np.ndarray:
+    """Every limit as ``>= 0`` when met: leg strokes both sides, passive joints."""
+    lim = geometry.limits
+    ik = inverse_kinematics(geometry, q)
+    leg = (ik.lengths[0] - lim.leg_mid) / lim.half_stroke
+    return np.concatenate([1 - leg, 1 + leg, 1 - ik.upper_joint_angles[0] / lim.upper_joint_angle,
+                           1 - ik.lower_joint_angles[0] / lim.lower_joint_angle])
+
+
+def _relaxed_reach(geometry: PlatformGeometry, k: int, sign: float, start: float) -> float:
+    """Largest ``sign * q[k]`` within every limit, the other coordinates free
+    (SLSQP from the pure rotation and from small offsets of the others)."""
+    from scipy.optimize import minimize
+
+    best = start
+    rng = np.random.default_rng(0)
+    starts = [np.zeros(6)] + [np.r_[rng.uniform(-0.03, 0.03, 3), rng.uniform(-0.03, 0.03, 3)] for _ in range(4)]
+    for offset in starts:
+        q0 = offset.copy()
+        q0[k] = sign * start * 0.98
+        res = minimize(lambda q: -sign * q[k], q0, method="SLSQP",
+                       constraints=[{"type": "ineq", "fun": lambda q: _margins(geometry, q)}],
+                       options={"maxiter": 200, "ftol": 1e-10})
+        if inverse_kinematics(geometry, res.x).displacement[0] <= 1.0 + 1e-9:
+            best = max(best, sign * float(res.x[k]))
+    return best
+
+
+def axis_limits(geometry: PlatformGeometry | None = None, axis: str = "yaw") -> AxisLimits:
+    """Range, rate and acceleration bounds of rotation ``axis`` on ``geometry``
+    (default: the default platform). ``range_relaxed`` (used by
+    :func:`perception_floor`) lets the other five coordinates move to widen
+    the range: any motion of the platform keeps its angle within it (up to the
+    local optimiser finding the largest; it starts from the pure rotation's
+    reach, so it is never below it)."""
+    geometry = geometry or default_geometry()
+    if axis not in AXIS_INDEX:
+        raise ValueError(f"axis must be one of {', '.join(ROTATIONAL)}, got {axis!r}")
+    k = 3 + AXIS_INDEX[axis]
+    pure = {s: reach_along(geometry, k, s) for s in (-1.0, 1.0)}
+    relaxed = max(_relaxed_reach(geometry, k, s, pure[s]) for s in (-1.0, 1.0))
+    lim = geometry.limits
+    angles = np.linspace(-max(pure.values()), max(pure.values()), 41)
+    poses = np.zeros((angles.size, 6))
+    poses[:, k] = angles
+    jac = jacobian(geometry, poses)[:, :, k]                           # (41, 6) m/rad
+    col = np.abs(jac).max(axis=1)                                      # the fastest leg
+    curv = np.abs(np.gradient(jac, angles, axis=0)).max()              # m/rad^2
+    return AxisLimits(axis, min(pure.values()), relaxed, float(lim.leg_speed / col.min()),
+                      float(min(lim.leg_speed / col.max(), math.sqrt(0.5 * lim.leg_acceleration / curv))),
+                      float(0.5 * lim.leg_acceleration / col.max()))
+
+
+@dataclasses.dataclass(frozen=True)
+class FloorResult:
+    """The floor of one axis of one scenario (fractions of the time; rad, rad/s)."""
+
+    axis: str
+    scenario: str
+    floor: float             # HiGHS's best bound over the grid points: no motion of the grid problem does better
+    incumbent: float         # the best motion found, over the grid points
+    fine_fraction: float     # that motion scored on every sample of the scenario, as the metric scores an MCA
+    status: str              # HiGHS's message
+    status_code: int         # scipy's milp status: 0 optimal, 1 iteration or time limit
+    optimal: bool            # solved to optimality (floor == incumbent up to the MIP gap)
+    gap: float               # (incumbent - floor) / incumbent, 0 when both are 0
+    seconds: float
+    binaries: int
+    relaxed: bool            # the relaxed limits (a floor for any motion) or the pure rotation's
+    limits: AxisLimits
+    step: float
+    t: np.ndarray            # (n,) each grid interval's start, s
+    angle: np.ndarray        # (n,) the best motion's angle at each interval's end, rad
+    rate: np.ndarray         # (n,) its rate at each interval's start, rad/s
+    fine_angle: np.ndarray   # its angle at every scored sample of the scenario, rad
+    angle_peak: float        # its largest |angle| over every sample, rad
+    rate_peak: float         # its largest |rate| over every sample, rad/s
+    above: np.ndarray        # (n,) bool, intervals counted above the threshold
+    vehicle_fraction: float  # a still platform's fraction (the scaled vehicle's sensed rate above threshold)
+
+
+def _canal_fine(canal: CanalParams, dt: float):
+    from hexmca.blocks.vestibular import semicircular_canal
+
+    sys_ = semicircular_canal(canal, dt)
+    return (np.asarray(sys_.A), np.asarray(sys_.B)[:, 0], np.asarray(sys_.C)[0], float(sys_.D[0, 0]))
+
+
+def _simulate(a, b, c, d, u) -> np.ndarray:
+    x = np.zeros(a.shape[0])
+    y = np.empty(len(u))
+    for k, uk in enumerate(u):
+        y[k] = c @ x + d * uk
+        x = a @ x + b * uk
+    return y
+
+
+def _l1_bound(a, b, c, d) -> float:
+    """An upper bound on the sum of |impulse response| of a discrete 2-state
+    SISO system with real eigenvalues in (0, 1) (the canal: ZOH of two real
+    poles), so that |output| <= this times max |input|: with
+    ``y_k = sum_j g_j l_j^(k-1)`` (k >= 1), ``|d| + sum_j |g_j| / (1 - l_j)``;
+    for a repeated eigenvalue ``l`` (A = l I + N), ``|d| + |c b| / (1 - l) +
+    |c N b| / (1 - l)^2``."""
+    lam, vec = np.linalg.eig(a)
+    if np.iscomplexobj(lam) or not np.all((lam.real > 0) & (lam.real < 1)):
+        raise ValueError(f"the canal model's discrete poles must be real in (0, 1), got {lam}")
+    lam = lam.real
+    if abs(lam[0] - lam[1]) > 1e-9 * max(abs(lam)):
+        g = (c @ vec) * np.linalg.solve(vec, b)
+        return float(abs(d) + np.sum(np.abs(g) / (1 - lam)))
+    lm = float(lam.mean())
+    nil = a - lm * np.eye(2)
+    return float(abs(d) + abs(c @ b) / (1 - lm) + abs(c @ nil @ b) / (1 - lm) ** 2)
+
+
+@contextlib.contextmanager
+def _solver_output_to_stderr():
+    """HiGHS writes an occasional internal line to the C stdout even with
+    ``disp=False``; send it to stderr (progress), so stdout keeps the results."""
+    sys.stdout.flush()
+    try:
+        out = sys.__stdout__.fileno() if sys.__stdout__ is not None else 1
+        saved = os.dup(out)
+    except (OSError, ValueError):
+        yield
+        return
+    try:
+        os.dup2(2, out)
+        yield
+    finally:
+        os.dup2(saved, out)
+        os.close(saved)
+
+
+def grid_samples(step: float, dt: float) -> int:
+    """Samples per grid step; ``ValueError`` unless ``step`` is a whole number of ``dt``."""
+    m = round(step / dt) if math.isfinite(step) and step > 0 else 0
+    if not (m >= 1 and abs(m * dt - step) < 1e-9 * max(step, 1.0)):
+        raise ValueError(f"step must be a whole number (>= 1) of the scenario's dt = {dt:g} s, got {step!r}")
+    return m
+
+
+def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGeometry | None = None,
+                     canal: CanalParams | None = None, params: ClassicalParams | None = None,
+                     step: float = 0.1, time_limit: float = 60.0, limits: AxisLimits | None = None,
+                     relaxed: bool = True, mip_rel_gap: float = 1e-4) -> FloorResult:
+    """The least fraction of the time (grid intervals) with the sensed rate error
+    about ``axis`` above the canal threshold that any motion within the
+    platform's range and rate limits could achieve (module doc; docs/floor.md).
+
+    ``geometry``: the platform (default: the default one), whose
+    :func:`axis_limits` give the range and rate unless ``limits`` is given;
+    ``canal``: the canal model and thresholds (default ``CanalParams()``);
+    ``params``: the rotational scale factor (default ``ClassicalParams()``);
+    ``step``: the grid, a whole number of the scenario's samples;
+    ``time_limit``: HiGHS's, s (its best bound is still a valid floor).
+    ``relaxed`` (default): the range with the other five coordinates free,
+    the rate at its most favourable angle, no acceleration limit (a floor for
+    any motion of the platform); ``False``: the pure rotation's range, rate
+    and acceleration limits, every sample's angle within the range (the motion
+    found is within every leg and passive-joint limit, so its
+    ``fine_fraction`` is achievable). ``mip_rel_gap``: HiGHS's relative gap
+    at which it stops. With no motion found within the time limit the bound
+    is still returned, the motion's fields NaN; ``ValueError`` when the
+    limits cannot be met at all.
+    """
+    from scipy.optimize import Bounds, LinearConstraint, milp
+    from scipy.sparse import coo_matrix
+
+    if axis not in AXIS_INDEX:
+        raise ValueError(f"axis must be one of {', '.join(ROTATIONAL)}, got {axis!r}")
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"perception_floor needs a hexmca Scenario, got {type(scenario).__name__}")
+    canal = canal or CanalParams()
+    params = params or ClassicalParams()
+    dt = scenario.dt
+    m = grid_samples(step, dt)
+    if len(scenario.t) < 2 * m:
+        raise ValueError(f"the scenario ({len(scenario.t)} samples) is shorter than two grid steps of {step:g} s")
+    if not (math.isfinite(time_limit) and time_limit > 0):
+        raise ValueError(f"time_limit must be > 0 s, got {time_limit!r}")
+    limits = limits or axis_limits(geometry, axis)
+    thr = canal.threshold_of(axis)
+    r = params.scale_rotational * scenario.omega[:, AXIS_INDEX[axis]]
+    a, b, c, dd = _canal_fine(canal, dt)
+    sv = _simulate(a, b, c, dd, r)                        # sensed scaled vehicle, every sample
+    n = len(r) // m                                       # grid intervals; samples after the last are not scored
+    idx = np.arange(n) * m                                # each interval's first sample
+    t0 = time.perf_counter()
+
+    # grid interval i holds d_i over its m samples: x_{i+1} = A^m x_i + Bm d_i; at its last sample
+    # x = A^(m-1) x_i + B(m-1) d_i; the sensed error is C x + D d_i
+    am, al = np.linalg.matrix_power(a, m), np.linalg.matrix_power(a, m - 1)
+    bm, bl = np.zeros(2), np.zeros(2)
+    for k in range(m):
+        bm = a @ bm + b
+        if k == m - 2:
+            bl = bm.copy()
+    cum_r = np.concatenate([[0.0], np.cumsum(r) * dt])    # the reference's angle before sample k: cum_r[k]
+    big_r = cum_r[idx + m]                                # ... at the end of interval i
+    seg = r[: n * m].reshape(n, m)                        # the reference's samples, per interval
+
+    # variables: d (n), x0 (n), x1 (n) canal state at each interval's start, D (n), z (n binaries)
+    nv = 5 * n
+    iv = {"d": 0, "x0": n, "x1": 2 * n, "D": 3 * n, "z": 4 * n}
+    rows, cols, vals, lo, hi = [], [], [], [], []
+    row = 0
+
+    def put(entries, low, high):
+        nonlocal row
+        for col, v in entries:
+            rows.append(row)
+            cols.append(col)
+            vals.append(v)
+        lo.append(low)
+        hi.append(high)
+        row += 1
+
+    for i in range(n - 1):
+        for s in range(2):   # x_{i+1}[s] - A^m x_i - Bm d_i = 0
+            put([(iv[f"x{s}"] + i + 1, 1.0), (iv["x0"] + i, -am[s, 0]), (iv["x1"] + i, -am[s, 1]),
+                 (iv["d"] + i, -bm[s])], 0.0, 0.0)
+    cl = c @ al                                           # the last sample's output row
+    rate = limits.rate if relaxed else limits.rate_pure
+    big_m = (np.maximum(np.abs(sv[idx]), np.abs(sv[idx + m - 1]))
+             + _l1_bound(a, b, c, dd) * rate)
+    thr_m = thr * (1 - THRESHOLD_MARGIN)
+    for i in range(n):       # first and last sample of interval i: |e| <= thr + M_i z_i
+        for row_c, extra in ((c, 0.0), (cl, c @ bl)):
+            e = [(iv["x0"] + i, row_c[0]), (iv["x1"] + i, row_c[1]), (iv["d"] + i, dd + extra)]
+            put(e + [(iv["z"] + i, -big_m[i])], -np.inf, thr_m)
+            put(e + [(iv["z"] + i, big_m[i])], -thr_m, np.inf)
+    # the summed deficit at the end of interval i: D_i = D_(i-1) + dt m d_i (D_(-1) = 0); the angle R_i - D_i
+    put([(iv["D"], 1.0), (iv["d"], -dt * m)], 0.0, 0.0)
+    for i in range(1, n):
+        put([(iv["D"] + i, 1.0), (iv["D"] + i - 1, -1.0), (iv["d"] + i, -dt * m)], 0.0, 0.0)
+
+    if relaxed:
+        rng = np.full(n, limits.range_relaxed)
+    else:
+        # the angle inside interval i is the linear interpolation of its ends (d_i is constant there)
+        # plus the reference's own departure from its chord: within range if the ends are within
+        # range less that departure
+        steps = np.arange(m + 1) / m
+        part = np.concatenate([np.zeros((n, 1)), np.cumsum(seg, axis=1) * dt], axis=1)
+        bend = np.abs(part - part[:, -1:] * steps).max(axis=1)
+        rng = limits.range_pure - RANGE_MARGIN - np.maximum(bend, np.r_[bend[1:], 0.0])
+        # the rate step between intervals within the acceleration limit: |dr - (d_(i+1) - d_i)| <= A dt
+        dr = r[idx[1:]] - r[idx[1:] - 1]
+        for i in range(n - 1):
+            put([(iv["d"] + i + 1, 1.0), (iv["d"] + i, -1.0)], dr[i] - limits.accel * dt, dr[i] + limits.accel * dt)
+    a_mat = coo_matrix((vals, (rows, cols)), shape=(row, nv)).tocsr()
+    lb = np.concatenate([seg.max(axis=1) - rate, np.full(2 * n, -np.inf), big_r - rng, np.zeros(n)])
+    ub = np.concatenate([seg.min(axis=1) + rate, np.full(2 * n, np.inf), big_r + rng, np.ones(n)])
+    lb[iv["x0"]] = ub[iv["x0"]] = lb[iv["x1"]] = ub[iv["x1"]] = 0.0     # canal at rest at the start
+    cost = np.zeros(nv)
+    cost[iv["z"]:] = 1.0
+    integrality = np.zeros(nv)
+    integrality[iv["z"]:] = 1
+    bad = np.flatnonzero(lb > ub)
+    if bad.size:
+        i = int(bad[0]) % n
+        raise ValueError(f"the {axis} limits cannot be met on {scenario.name} at t = {scenario.t[idx[i]]:g} s: "
+                         f"the range ({math.degrees(rng[i]):.3g} deg left) or the rate "
+                         f"limit ({rate:.3g} rad/s) is below what the reference alone needs within one "
+                         f"{m * dt:g} s interval")
+    with _solver_output_to_stderr():
+        res = milp(cost, constraints=LinearConstraint(a_mat, lo, hi), integrality=integrality,
+                   bounds=Bounds(lb, ub),
+                   options={"time_limit": float(time_limit), "mip_rel_gap": mip_rel_gap, "disp": False})
+    seconds = time.perf_counter() - t0
+    if res.status == 2:
+        raise ValueError(f"the {axis} limits cannot be met on {scenario.name}: {res.message}")
+    bound = float(getattr(res, "mip_dual_bound", None) or 0.0)
+    bound = max(bound, 0.0)
+    # an integer objective: a bound above k - 1 means at least k
+    bound_int = float(math.ceil(bound - 1e-6))
+    x = res.x if res.x is not None else np.full(nv, np.nan)    # no motion found within the time limit
+    inc = float(round(res.fun)) if res.x is not None else math.nan
+    d_grid = x[iv["d"]:iv["d"] + n]
+    d_fine = np.repeat(d_grid, m)
+    e_fine = _simulate(a, b, c, dd, d_fine)
+    w_fine = r[: n * m] - d_fine
+    angle_fine = np.cumsum(w_fine) * dt
+    angle = big_r - x[iv["D"]:iv["D"] + n]
+    gap = 0.0 if inc == 0 else (inc - bound_int) / inc
+    return FloorResult(axis=axis, scenario=scenario.name, floor=bound_int / n, incumbent=inc / n,
+                       fine_fraction=float(np.mean(np.abs(e_fine) > thr)) if res.x is not None else math.nan,
+                       status=str(res.message),
+                       status_code=int(res.status),
+                       optimal=res.status == 0, gap=float(gap), seconds=seconds, binaries=n, relaxed=relaxed,
+                       limits=limits,
+                       step=m * dt, t=scenario.t[idx].copy(), angle=angle, rate=w_fine[idx],
+                       fine_angle=angle_fine, angle_peak=float(np.abs(angle_fine).max()),
+                       rate_peak=float(np.abs(w_fine).max()),
+                       above=x[iv["z"]:] > 0.5, vehicle_fraction=float(np.mean(np.abs(sv) > thr)))
+
+
+# ---------------------------------------------------------------- command line
+
+FLOOR_MCAS = ("classical", "adaptive_joint", "mpc")
+
+
+def add_parser(subparsers) -> None:
+    """``hexmca floor``: the floor per rotational axis and scenario beside what MCAs achieve."""
+    from hexmca.cli import ALL_MCA_CHOICES, _positive, add_file_options
+
+    sp = subparsers.add_parser("floor", help="the least time with sensed rotational-rate error above the canal "
+                                             "threshold any platform motion could achieve, beside the MCAs'")
+    sp.add_argument("--scenario", action="extend", nargs="+", metavar="CSV",
+                    help="scenario CSV files (default: the two shipped drives)")
+    sp.add_argument("--axis", action="extend", nargs="+", choices=ROTATIONAL, metavar="AXIS",
+                    help="rotational axes (of roll, pitch, yaw; default: all three)")
+    sp.add_argument("--mca", action="extend", nargs="+", choices=ALL_MCA_CHOICES, metavar="NAME",
+                    help=f"MCAs to run beside the floor (default: {', '.join(FLOOR_MCAS)})")
+    sp.add_argument("--step", type=_positive, default=0.1, help="the grid, s (default 0.1)")
+    sp.add_argument("--range-deg", type=_positive, default=None,
+                    help="the range on every axis instead of the platform's, deg (both the pure and the relaxed; "
+                         "the pure rotation's limit check still uses the platform)")
+    sp.add_argument("--time-limit", type=_positive, default=60.0,
+                    help="HiGHS's time limit per MILP, s (default 60; its best bound is still a floor)")
+    add_file_options(sp)
+    sp.set_defaults(func=_main)
+
+
+def _scenarios(paths):
+    from hexmca.mca import DEFAULT_DT
+    from hexmca.scenario import load_shipped, read_scenario
+    from hexmca.scenario.shipped import SHIPPED
+
+    if not paths:
+        return [load_shipped(name, dt=DEFAULT_DT) for name in SHIPPED]
+    return [read_scenario(p, dt=DEFAULT_DT) for p in paths]
+
+
+def _label(scenario: Scenario) -> str:
+    from pathlib import Path
+
+    return Path(scenario.name).stem
+
+
+def _main(args) -> int:
+    import hexmca
+    from hexmca.cli import UsageError, file_kwargs
+    from hexmca.metrics import perception
+
+    def log(msg):
+        print(msg, file=sys.stderr, flush=True)
+
+    kw = file_kwargs(args)
+    scenarios = _scenarios(args.scenario)
+    try:
+        for sc in scenarios:
+            grid_samples(args.step, sc.dt)
+    except ValueError as exc:
+        raise UsageError(f"--step: {exc}") from None
+    axes = tuple(dict.fromkeys(args.axis or ROTATIONAL))
+    mcas = tuple(dict.fromkeys(args.mca or FLOOR_MCAS))
+    geometry = kw.get("geometry") or default_geometry()
+    canal, params = kw.get("canal_params"), kw.get("params")
+    limits = {}
+    for ax in axes:
+        log(f"floor: {ax} limits of platform {geometry.name}")
+        limits[ax] = axis_limits(geometry, ax)
+        if args.range_deg is not None:
+            rng = math.radians(args.range_deg)
+            limits[ax] = dataclasses.replace(limits[ax], range_pure=rng, range_relaxed=rng)
+    rows = []
+    for sc in scenarios:
+        achieved = {}
+        for name in mcas:
+            log(f"floor: {sc.name}: running {name}")
+            res = hexmca.simulate(hexmca.build(name, **kw), sc)
+            per = perception(res)
+            achieved[name] = {ax: per.get(f"av_{'xyz'[AXIS_INDEX[ax]]}_above", float("nan")) for ax in axes}
+        for ax in axes:
+            out = {}
+            for relaxed in (True, False):
+                log(f"floor: {sc.name}: {ax}, {'any motion (relaxed limits)' if relaxed else 'pure rotation'} "
+                    f"(MILP, time limit {args.time_limit:g} s)")
+                try:
+                    out[relaxed] = perception_floor(sc, ax, geometry, canal, params, step=args.step,
+                                                    time_limit=args.time_limit, limits=limits[ax], relaxed=relaxed)
+                except ValueError as exc:
+                    raise UsageError(str(exc)) from None
+            rows.append((_label(sc), ax, out[True], out[False], _motion_check(out[False], sc, geometry),
+                         {n: achieved[n][ax] for n in mcas}))
+    print(format_floor(rows, mcas, geometry, limits))
+    return 0
+
+
+def _state(result: FloorResult) -> str:
+    return "opt" if result.optimal else "lim" if result.status_code == 1 else "?"
+
+
+def format_floor(rows, mcas, geometry: PlatformGeometry, limits: dict) -> str:
+    """The table of ``hexmca floor``: per scenario and axis the floor (relaxed
+    limits), the pure rotation found, and each MCA's fraction above threshold."""
+    lines = [f"Perception floor: time with the sensed rate error above the canal threshold (platform {geometry.name})",
+             "axis   range pure / relaxed deg   rate pure / relaxed deg/s   accel pure deg/s^2"]
+    for ax, lim in limits.items():
+        lines.append(f"{ax:<6} {math.degrees(lim.range_pure):>10.2f} / {math.degrees(lim.range_relaxed):<12.2f}"
+                     f"{math.degrees(lim.rate_pure):>10.1f} / {math.degrees(lim.rate):<14.1f}"
+                     f"{math.degrees(lim.accel):>8.1f}")
+    width = max(16, *(len(r[0]) + 1 for r in rows))
+    head = (f"{'scenario':<{width}}{'axis':<7}{'floor':>8}{'gap':>7}{'s':>6}{'':>4}{'pure rot.':>10}{'gap':>7}"
+            f"{'s':>6}{'':>4}{'disp.':>7}{'viol.':>6}" + "".join(f"{n:>16}" for n in mcas))
+    lines += ["", head]
+    for name, ax, rel, pure, (disp, viol), achieved in rows:
+        lines.append(f"{name:<{width}}{ax:<7}{100 * rel.floor:>7.2f}%{100 * rel.gap:>6.1f}%{rel.seconds:>6.1f}"
+                     f"{_state(rel):>4}{100 * pure.fine_fraction:>9.2f}%{100 * pure.gap:>6.1f}%{pure.seconds:>6.1f}"
+                     f"{_state(pure):>4}"
+                     f"{disp:>7.3f}{viol:>6d}" + "".join(f"{100 * achieved[n]:>15.2f}%" for n in mcas))
+    lines += ["floor: HiGHS's best bound with the relaxed limits (range with the other five coordinates free, "
+              "rate at its best angle, no acceleration limit), a floor for any motion on the grid; gap: its MIP gap "
+              "(over whole intervals); s: solve time; opt: solved to optimality, lim: stopped at the time limit "
+              "(the bound still a floor); pure rot.: the best pure rotation within the pure limits, scored on every "
+              "sample (an achievable value); disp., viol.: its largest normalised displacement and samples beyond "
+              "any limit (inverse kinematics); MCAs: metrics perception av_c_above (docs/floor.md)"]
+    return "\n".join(lines)
+
+
+def _motion_check(result: FloorResult, scenario: Scenario, geometry: PlatformGeometry) -> tuple[float, int]:
+    """(largest normalised displacement, samples beyond any limit) of the pure
+    rotation found, by the inverse kinematics of every sample."""
+    from hexmca.metrics import leg_limit_check
+
+    if not np.all(np.isfinite(result.fine_angle)):
+        return math.nan, 0
+    poses = np.zeros((result.fine_angle.size, 6))
+    poses[:, 3 + AXIS_INDEX[result.axis]] = result.fine_angle
+    ik = inverse_kinematics(geometry, poses)
+    chk = leg_limit_check(ik.lengths.T, scenario.dt, geometry)
+    return float(ik.displacement.max()), int((chk["bad"] | (ik.displacement > 1.0)).sum())
