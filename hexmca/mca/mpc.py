@@ -41,7 +41,8 @@ step. The formulation, weights and constraints are in docs/mpc.md; in short:
   which the canal cost judges), its rate and acceleration within
   ``TiltParams``' 3 deg/s and 6 deg/s^2. And perception: the sensed roll-
   and pitch-rate error within ``perception`` (0.7) of the canal threshold
-  (not yaw: a long turn's yaw rate is beyond any platform's yaw range).
+  (not yaw: a causal forecast cannot prepare for a sustained turn, and a
+  yaw row stalls the solver in the shipped drive's long turns; docs/mpc.md).
   All are soft (rows normalised by their limits), with two slacks per input
   block, one for the joint-space rows and one for the perception rows, so
   the QP is always feasible and an unreachable cue never loosens a
@@ -635,8 +636,8 @@ class MPCController:
         # rows on the state at the end of each block, then rows on each block's first input
         self._x_groups = [("leg", nl), ("stop", nl), ("speed", nl), ("joint_u", nl), ("joint_l", nl)]
         # then the tilt rate and acceleration, and the sensed rate error of the tilt axes within
-        # the canal threshold: where a tilt could be felt as rotation (yaw's sustained rates in a
-        # long turn are beyond any platform's yaw range: its error is left to the cost)
+        # the canal threshold: where a tilt could be felt as rotation (yaw's error is left to the
+        # cost: a yaw row stalls the solver in a long turn, docs/mpc.md)
         self._perceived = np.array([self.cues.canal.index(a) for a in self.cues.tilt], int)
         if nt:
             self._x_groups += [("tilt_rate", nt), ("tilt_accel", nt), ("sensed_rate", nt)]
