@@ -85,16 +85,16 @@ def score_one(args) -> dict:
     name, scenario, kwargs = args
     if name in _TEMPLATE_MCAS and set(kwargs) <= _TEMPLATE_KEYS and not (name == "classical" and "fuzzy" in kwargs):
         from hexmca.platform import default_geometry
-        from hexmca.tune.reparam import template
+        from hexmca.tune.reparam import _frozen, template
 
         kw = dict(kwargs)
-        try:
-            tp = template(name, kw.get("geometry") or default_geometry(), kw.get("otolith_params"),
-                          kw.get("canal_params"), kw.get("dt", DEFAULT_DT))
-        except TypeError:       # vestibular parameters that cannot key a template (unhashable): build in full
-            tp = None
-        if tp is not None:
-            return score(tp.run(scenario, kw.get("params"), kw.get("fuzzy")))
+        try:        # vestibular parameters that cannot key a template (unhashable) are built in full
+            hash((_frozen(kw.get("otolith_params")), _frozen(kw.get("canal_params"))))
+        except TypeError:
+            return score(run(name, scenario, **kwargs))
+        tp = template(name, kw.get("geometry") or default_geometry(), kw.get("otolith_params"),
+                      kw.get("canal_params"), kw.get("dt", DEFAULT_DT))
+        return score(tp.run(scenario, kw.get("params"), kw.get("fuzzy")))
     return score(run(name, scenario, **kwargs))
 
 

@@ -6,7 +6,7 @@ import pytest
 from hexmca.blocks.vestibular import canal_tf, otolith_tf
 from hexmca.conventions import G
 from hexmca.mca import build
-from hexmca.mca.mpc import LONGITUDINAL_CUES, Cues, MPCController, MPCParams, linear_model, mpc
+from hexmca.mca.mpc import LONGITUDINAL_CUES, Cues, MPCController, MPCParams, _row_excess, linear_model, mpc
 from hexmca.mca.simulate import simulate
 from hexmca.metrics import safety, workspace
 from hexmca.parameters import CanalParams, ClassicalParams, OtolithParams
@@ -460,3 +460,20 @@ def test_a_plan_beyond_a_joint_space_limit_is_refused():
     strict = simulate(mpc(params, MPCParams(time_limit=None, max_violation=1e-9)), sc)
     assert ok["mpc_fallback"].sum() == 0
     assert strict["mpc_fallback"].mean() > 0.5
+
+
+def test_plan_violation_is_judged_on_the_states_its_inputs_give():
+    """An iterate's lifted states (the block-end positions and rates) need not
+    agree with its inputs when OSQP stopped early; the violation check uses the
+    states the inputs give (what the block applies), not the iterate's copy."""
+    ctrl = MPCController(MPCParams(time_limit=None))
+    refs = np.zeros((ctrl.n, 2))
+    x0 = np.zeros(ctrl.nx)
+    lin = np.zeros((ctrl.n + 1, 2 * ctrl.nd))
+    _, lo, hi, _ = ctrl.constraints(x0, lin, refs)
+    z = np.zeros(ctrl.nz)
+    assert ctrl._plan_violation(z, lo, hi) <= 0.0          # at rest at neutral: every row inside
+    z[:ctrl.nU][0::ctrl.nd] = 1.5                             # surge acceleration in every block, states left at 0
+    cv, cu_ = ctrl._used
+    assert _row_excess(cv, cu_, z, ctrl.nU + ctrl.ns, ctrl.ns, ctrl._px, lo, hi) < 1.0   # the copy looks fine
+    assert ctrl._plan_violation(z, lo, hi) > 1.0              # 1.5 m/s^2 for 2 s: far beyond the stroke

@@ -119,9 +119,13 @@ def test_templated_sets_score_as_full_builds(short):
     cases = [("adaptive_joint", {"fuzzy": replace(FuzzyParams(), scale_translational=0.08), **_longitudinal(4.0)}),
              ("classical", {"geometry": rig}),
              ("classical", {"channels": SIX_AXES})]
-    with ThreadPoolExecutor(1) as ex:
+    from hexmca.tune import reparam
+
+    reparam._TEMPLATES.clear()
+    with ThreadPoolExecutor(1) as ex:        # this process: its template cache is the one the sweep fills
         for name, kw in cases:
             got = sweep(name, [kw], short, executor=ex)[0]
             assert same(got, score(run(name, short, **kw))), (name, kw)
+    assert sorted(k[0] for k in reparam._TEMPLATES) == ["adaptive_joint", "classical"]   # not for channels=
     assert not same(sweep("classical", [{"geometry": rig}], short, executor=ThreadPoolExecutor(1))[0]["workspace"],
                     score(run("classical", short))["workspace"])

@@ -899,9 +899,14 @@ class MPCController:
 
     def _plan_violation(self, z, lo, hi):
         """The largest excess of plan ``z``'s joint-space rows (slack aside; the gradients
-        of the matrix OSQP holds) over their bounds ``lo``, ``hi``."""
+        of the matrix OSQP holds) over their bounds ``lo``, ``hi``, on the block-end states
+        the plan's inputs give (``v = Su U + Sx x0``, the equality rows' right-hand side in
+        ``lo``), not on the iterate's own lifted states, which an early-stopped iterate
+        need not have tied to its inputs."""
         cv, cu_ = self._used
-        return _row_excess(cv, cu_, z, self.nU + self.ns, self.ns, self._px, lo, hi)
+        zz = z.copy()
+        zz[self._v_of] = self._su_pv @ z[:self.nU] + lo[self._n_ineq:].reshape(self._v_of.shape)
+        return _row_excess(cv, cu_, zz, self.nU + self.ns, self.ns, self._px, lo, hi)
 
     # --------------------------------------------------------- reference
     def _build_references(self):
@@ -991,6 +996,8 @@ class MPCController:
         else:
             kept = self._keep
             if changed:
+                if vals.size != self._csc[0].size:      # OSQP would print an error and keep its old matrix
+                    raise AssertionError(f"constraint values: {vals.size}, the pattern has {self._csc[0].size}")
                 self.solver.update(q=q, l=lo[kept], u=hi[kept], Ax=vals)
             else:
                 self.solver.update(q=q, l=lo[kept], u=hi[kept])

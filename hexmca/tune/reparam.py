@@ -99,7 +99,7 @@ class Template:
         template's: a shallow copy whose ``syslist`` differs (for
         :class:`CompiledDiagram`, not for ``input_output_response``)."""
         per = assembly.classical_params(self.channels, params)
-        fz = (fuzzy or FuzzyParams()) if self.adaptive else None
+        fz = (FuzzyParams() if fuzzy is None else fuzzy) if self.adaptive else None
         syslist = list(self.diagram.syslist)
         for name, key in self._block_keys(per, fz).items():
             if key == self._keys[name]:
