@@ -132,6 +132,21 @@ class LoopMargins:
     closed_loop_stable: bool   # all closed-loop poles inside the unit circle
 
 
+def discrete_response(lt: ct.StateSpace, omega) -> np.ndarray:
+    """L(e^{j w dt}) = C (zI - A)^-1 B + D of a discrete SISO state-space
+    system at the frequencies ``omega`` (rad/s): the value
+    ``control.frequency_response`` gives (tests/test_loops.py checks it to
+    1e-12), solved for every frequency in one batched ``numpy.linalg.solve``
+    (the loop margins of a tuning trial evaluate 18 loops at 4000 points)."""
+    if lt.ninputs != 1 or lt.noutputs != 1 or not lt.isdtime(strict=True):
+        raise ValueError(f"a discrete SISO system is needed, got {lt.noutputs}x{lt.ninputs}, dt={lt.dt}")
+    z = np.exp(1j * np.asarray(omega, float) * lt.dt)
+    n = lt.nstates
+    m = z[:, None, None] * np.eye(n) - np.asarray(lt.A)[None]
+    x = np.linalg.solve(m, np.broadcast_to(np.asarray(lt.B, complex), (z.size, n, 1)))
+    return (np.asarray(lt.C) @ x)[:, 0, 0] + np.asarray(lt.D)[0, 0]
+
+
 def margins_of(lt: ct.StateSpace, points: int = 4000) -> tuple[float, float, float]:
     """(gain margin dB, phase margin deg, gain crossover rad/s) of a discrete
     loop transfer ``lt`` from its frequency response up to Nyquist.
@@ -143,7 +158,7 @@ def margins_of(lt: ct.StateSpace, points: int = 4000) -> tuple[float, float, flo
     crossover (L real and negative). inf where there is no such crossover.
     """
     omega = np.logspace(-3, math.log10(math.pi / lt.dt) - 1e-9, points)
-    resp = np.asarray(ct.frequency_response(lt, omega).complex).ravel()
+    resp = discrete_response(lt, omega)
     mag = np.abs(resp)
     pm, gm, wgc = math.inf, math.inf, math.nan
     above = mag >= 1.0

@@ -140,3 +140,18 @@ def test_loop_paths_are_the_diagrams_own(name):
     assert resp[x, pitch] > resp[x, x] and resp[y, roll] > resp[y, y]
     # no coupling across planes, nor into heave at first order (finite-difference residue: 6e-8)
     assert resp[x, roll] < 1e-6 and resp[SIX_AXES.index("z"), pitch] < 1e-6
+
+
+def test_discrete_response_is_python_controls():
+    """The margins' frequency response (one batched solve) is the one
+    control.frequency_response gives, on every default loop transfer."""
+    import control as ct
+
+    from hexmca.loops import discrete_response, loop_transfers
+
+    for lt in loop_transfers(None, FuzzyParams(), None, None, DISPLACEMENTS, 0.01).values():
+        omega = np.logspace(-3, math.log10(math.pi / lt.dt) - 1e-9, 500)
+        ref = np.asarray(ct.frequency_response(lt, omega).complex).ravel()
+        np.testing.assert_allclose(discrete_response(lt, omega), ref, rtol=1e-12, atol=0)
+    with pytest.raises(ValueError, match="discrete SISO"):
+        discrete_response(ct.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]]), [1.0])
