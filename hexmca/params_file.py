@@ -136,6 +136,9 @@ FIELD_DOCS: dict[tuple[str, str], tuple[str, str]] = {
                                       "threshold (\"none\": no such row)"),
     ("MPCParams", "forecast_tau"): ("s", "causal forecast: the vehicle input decays with this time "
                                          "constant over the horizon (\"none\": held)"),
+    ("MPCParams", "yaw_tail"): ("", "weight of the sensed yaw-rate error the canals still hold beyond the "
+                                    "horizon, times yaw's (0: none)"),
+    ("MPCParams", "tail_seconds"): ("s", "how long beyond the horizon the yaw tail integrates that error"),
     ("MPCParams", "brake_tau"): ("s", "fallback's braking time constant once the plan is used up"),
 }
 # angles and angular rates: their comment also gives the value in degrees

@@ -2,11 +2,21 @@
 import control as ct
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from hexmca.blocks.vestibular import canal_tf, otolith_tf
 from hexmca.conventions import G
 from hexmca.mca import build
-from hexmca.mca.mpc import LONGITUDINAL_CUES, Cues, MPCController, MPCParams, _row_excess, linear_model, mpc
+from hexmca.mca.mpc import (
+    COST_SCALE,
+    LONGITUDINAL_CUES,
+    Cues,
+    MPCController,
+    MPCParams,
+    _row_excess,
+    linear_model,
+    mpc,
+)
 from hexmca.mca.simulate import simulate
 from hexmca.metrics import safety, workspace
 from hexmca.parameters import CanalParams, ClassicalParams, OtolithParams
@@ -477,3 +487,47 @@ def test_plan_violation_is_judged_on_the_states_its_inputs_give():
     cv, cu_ = ctrl._used
     assert _row_excess(cv, cu_, z, ctrl.nU + ctrl.ns, ctrl.ns, ctrl._px, lo, hi) < 1.0   # the copy looks fine
     assert ctrl._plan_violation(z, lo, hi) > 1.0              # 1.5 m/s^2 for 2 s: far beyond the stroke
+
+
+def test_yaw_tail_is_the_free_decay_of_the_sensed_yaw_error_beyond_the_horizon():
+    """The yaw tail's weight (the output Gramian, Van Loan's block exponential)
+    against a quadrature of the free canal decay, and its terms in the cost:
+    the plan's cost with the tail less the cost without it is, at a given
+    plan, the tail's quadratic form in (x_N - s_N) over the canal states."""
+    from scipy.linalg import expm
+
+    from hexmca.mca.mpc import cues_of
+
+    on = MPCController(MPCParams(time_limit=None), cues=cues_of(SIX_AXES))
+    off = MPCController(MPCParams(time_limit=None, yaw_tail=0.0), cues=cues_of(SIX_AXES))
+    assert off._tail is None and MPCController(MPCParams(time_limit=None))._tail is None     # surge, pitch: no yaw
+    st, sr, gram = on._tail
+    j = on.cues.canal.index("yaw")
+    no = len(on.cues.otolith)
+    ac, cc = on.model.a[st:st + 2, st:st + 2], on.model.c[no + j, st:st + 2]
+    ts = np.linspace(0.0, on.p.tail_seconds, 2001)
+    ys = np.array([cc @ expm(ac * t) for t in ts])
+    quad = np.trapezoid(ys[:, :, None] * ys[:, None, :], ts, axis=0) * on.p.yaw_tail * on._w_sensed[no + j]
+    np.testing.assert_allclose(gram, quad, rtol=1e-5, atol=1e-12)
+    # the cost 1/2 z'Pz + q'z, tail minus no tail, at a random plan, from a random state and reference
+    rng = np.random.default_rng(3)
+    x0, s0 = rng.normal(size=on.nx) * 0.05, rng.normal(size=on.ref[0].shape[0]) * 0.05
+    r_in = rng.normal(size=(on.n + 1, on.ref[1].shape[1])) * 0.05
+    u_prev = rng.normal(size=on.nd) * 0.1
+    z = np.zeros(on.nz)
+    z[:on.nU] = rng.normal(size=on.nU) * 0.1
+    refs, s_end = on.references(s0, r_in), on.reference_end(s0, r_in)
+
+    def cost(c):
+        pz = c.P @ z + c.P.T @ z - sp.diags(c.P.diagonal()) @ z       # P holds the upper triangle
+        return 0.5 * z @ pz + c.q_vector(x0, refs, u_prev, s_end) @ z
+
+    d = on.predict(x0, z)[-1, st:st + 2] - s_end[sr:sr + 2]
+    x_free = (on.sx[-1] @ x0)[st:st + 2] - s_end[sr:sr + 2]       # the plan-independent part drops out of q'z
+    expected = 0.5 * d @ gram @ d - 0.5 * x_free @ gram @ x_free
+    assert cost(on) - cost(off) == pytest.approx(COST_SCALE * expected, rel=1e-6)
+    # the reference state at stage N, stage by stage
+    s = s0.copy()
+    for k in range(on.n):
+        s = on.ref_phi @ s + on.ref_gam @ r_in[k]
+    np.testing.assert_allclose(s_end, s)

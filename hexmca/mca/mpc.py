@@ -26,7 +26,10 @@ step. The formulation, weights and constraints are in docs/mpc.md; in short:
   an upper bound).
 * **Cost** (per second of horizon): sensed specific-force and sensed-rate
   error, input and input-rate penalties, a washout term on position,
-  velocity and angle, a terminal washout, exact (L1) penalties on the slacks.
+  velocity and angle, a terminal washout, exact (L1) penalties on the slacks,
+  and a yaw tail: the sensed yaw-rate error the two canals' states hold at
+  the end of the horizon, as it would decay with both at rest (the canal's
+  after-effect, seconds longer than the horizon).
 * **Constraints in joint space**, linearised each step at the predicted
   poses (the previous plan; at a cold start the current pose) through the
   inverse kinematics, for one leg of each mirrored pair (under surge and
@@ -163,7 +166,12 @@ class MPCParams(_Params):
     ``forecast_tau`` (s): the causal forecast of the vehicle input over the
     horizon decays with this time constant (None: held; the default, 1 s, was
     chosen on both shipped drives, docs/mpc.md). ``brake_tau`` (s): the
-    fallback's braking once the plan is used up.
+    fallback's braking once the plan is used up. ``yaw_tail``: the yaw
+    tail's weight, in units of the sensed yaw-rate error's (0: no tail); the
+    tail is the sensed yaw-rate error that the platform's and the
+    reference's canal states still hold at the end of the horizon, decaying
+    freely over ``tail_seconds`` (s) beyond it, squared and integrated (the
+    default, 1 and 5 s, chosen on the reference drive, docs/mpc.md).
     """
 
     horizon: int = 20
@@ -193,6 +201,8 @@ class MPCParams(_Params):
     perception: float | None = 0.7
     forecast_tau: float | None = 1.0
     brake_tau: float = 1.0
+    yaw_tail: float = 1.0
+    tail_seconds: float = 5.0
 
     def __post_init__(self):
         if not isinstance(self.horizon, int) or self.horizon < 1:
@@ -225,6 +235,8 @@ class MPCParams(_Params):
             check_positive("perception", self.perception)
         if self.forecast_tau is not None:
             check_positive("forecast_tau", self.forecast_tau, "s")
+        check_nonnegative("yaw_tail", self.yaw_tail)
+        check_positive("tail_seconds", self.tail_seconds, "s")
         if self.r_acc + self.rd_acc == 0 or self.r_alpha + self.rd_alpha == 0:
             raise ValueError("each input needs a positive input or input-rate penalty")
 
@@ -575,6 +587,10 @@ class MPCController:
         qy = cy.T @ wy @ cy
         self._qk = np.array([p.step * (qy + np.diag(qw * (p.terminal if k == n - 1 else 1.0)))
                              for k in range(n)])
+        self._tail = self._yaw_tail()
+        if self._tail is not None:
+            st, _, gram = self._tail
+            self._qk[n - 1][st:st + 2, st:st + 2] += gram
         h = np.einsum("kia,kij,kjb->ab", self.su, self._qk, self.su)
         r = np.array([p.r_acc if t else p.r_alpha for t in self.trans])
         rd = np.array([p.rd_acc if t else p.rd_alpha for t in self.trans]) / p.step   # (du / step)^2 * step
@@ -601,11 +617,38 @@ class MPCController:
         self._q0[self.nU:self.nU + self.ns] = 1.0
         self._kappa = self._kappa * COST_SCALE
 
-    def q_vector(self, x0, refs, u_prev):
+    def _yaw_tail(self):
+        """The yaw tail (None without yaw or with ``yaw_tail`` 0): beyond the horizon
+        both canals, the platform's and the reference's, decay freely (the rates at rest);
+        the sensed yaw error their states still hold, ``cc exp(Ac t) (x_N - s_N)``,
+        squared and integrated over ``tail_seconds``, costs ``yaw_tail`` times yaw's
+        sensed-error weight. Returns (the platform's yaw canal states' index in the model
+        state, the reference's in the reference state, the weight matrix (2, 2))."""
+        p = self.p
+        if p.yaw_tail == 0 or "yaw" not in self.cues.canal:
+            return None
+        j, no = self.cues.canal.index("yaw"), len(self.cues.otolith)
+        st = 2 * self.nd + 2 * no + 2 * j
+        ac, cc = self.model.a[st:st + 2, st:st + 2], self.model.c[no + j, st:st + 2]
+        # the output Gramian over [0, T]: W = int exp(Ac' t) cc' cc exp(Ac t) dt, from the
+        # block exponential of [[-Ac', cc' cc], [0, Ac]] (Van Loan 1978)
+        blk = np.zeros((4, 4))
+        blk[:2, :2], blk[:2, 2:], blk[2:, 2:] = -ac.T, np.outer(cc, cc), ac
+        e = expm(blk * p.tail_seconds)
+        gram = e[2:, 2:].T @ e[:2, 2:]
+        gram = 0.5 * (gram + gram.T) * p.yaw_tail * self._w_sensed[no + j]
+        return st, 2 * no + 2 * j, gram
+
+    def q_vector(self, x0, refs, u_prev, ref_end=None):
         """Linear cost term for initial state ``x0``, sensed references
-        ``refs`` (N, n_sensed) at stages 1..N and the applied input ``u_prev``."""
+        ``refs`` (N, n_sensed) at stages 1..N and the applied input ``u_prev``;
+        ``ref_end``: the reference state at stage N (:meth:`reference_end`; the yaw
+        tail's reference, none if None)."""
         q = self._q0.copy()
         g = (self._qk @ (self.sx @ x0)[..., None])[..., 0] - refs @ self._qy     # (N, nx)
+        if self._tail is not None and ref_end is not None:
+            st, sr, gram = self._tail
+            g[-1, st:st + 2] -= gram @ ref_end[sr:sr + 2]
         q[:self.nU] = g.ravel() @ self._su_flat
         q[:self.nd] -= self._rd * u_prev
         q[:self.nU] *= COST_SCALE
@@ -935,6 +978,15 @@ class MPCController:
                 self._ref_seq[k - 1, :, i * nin:(i + 1) * nin] = c @ gains[k - 1 - i]
             self._ref_seq[k - 1, :, k * nin:(k + 1) * nin] = d
 
+    def reference_end(self, s0, r_in):
+        """The reference state at stage N from state ``s0`` with input ``r_in`` (as
+        :meth:`references`: held, or one input per stage, of which 0..N-1 count)."""
+        r_in = np.asarray(r_in, float)
+        s = np.asarray(s0, float)
+        for k in range(self.n):
+            s = self.ref_phi @ s + self.ref_gam @ (r_in if r_in.ndim == 1 else r_in[k])
+        return s
+
     def references(self, s0, r_in):
         """Sensed references (N, n_sensed) at stages 1..N from reference
         state ``s0`` with input ``r_in``: (n_in,) held (causal) or
@@ -963,7 +1015,7 @@ class MPCController:
         if cold:
             lin_poses = self._held(x0)
         refs = self.references(s0, r_in)
-        q = self.q_vector(x0, refs, u_prev)
+        q = self.q_vector(x0, refs, u_prev, self.reference_end(s0, r_in))
         fresh = warm is None or self.solver is None
         if fresh:
             self._used = None
