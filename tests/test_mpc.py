@@ -125,6 +125,10 @@ def test_params_validated():
         MPCParams(step=0.0)
     with pytest.raises(ValueError, match="time_limit"):
         MPCParams(time_limit=-1.0)
+    with pytest.raises(ValueError, match="yaw_tail"):
+        MPCParams(yaw_tail=-0.5)
+    with pytest.raises(ValueError, match="tail_seconds"):
+        MPCParams(tail_seconds=0.0)
 
 
 def test_step_in_specific_force_gives_forward_surge_and_nose_up_tilt():
