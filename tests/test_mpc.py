@@ -535,3 +535,7 @@ def test_yaw_tail_is_the_free_decay_of_the_sensed_yaw_error_beyond_the_horizon()
     for k in range(on.n):
         s = on.ref_phi @ s + on.ref_gam @ r_in[k]
     np.testing.assert_allclose(s_end, s)
+    s = s0.copy()                                    # and with the input held (one row)
+    for _ in range(on.n):
+        s = on.ref_phi @ s + on.ref_gam @ r_in[0]
+    np.testing.assert_allclose(on.reference_end(s0, r_in[0]), s)

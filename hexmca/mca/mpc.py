@@ -955,7 +955,8 @@ class MPCController:
     def _build_references(self):
         """Sensed references at stages 1..N as linear maps of the reference
         state and inputs: held input (``_ref_s``, ``_ref_held``) or one input
-        per stage 0..N (``_ref_seq``)."""
+        per stage 0..N (``_ref_seq``); and the reference state at stage N
+        (``_end_s``, ``_end_held``, ``_end_seq``, the same maps)."""
         a, g = self.ref_phi, self.ref_gam
         _, _, c, d = self.ref
         n, ns, nin = self.n, a.shape[0], g.shape[1]
@@ -969,6 +970,7 @@ class MPCController:
             pw = a @ pw
             self._ref_s[k - 1] = c @ pw
             self._ref_held[k - 1] = c @ acc + d
+        self._end_s, self._end_held = pw, acc        # s_N = Phi^N s0 + sum_{i<N} Phi^(N-1-i) Gamma r_i
         gains, pw = [], np.eye(ns)                   # Phi^i Gamma, i = 0..n-1
         for _ in range(n):
             gains.append(pw @ g)
@@ -977,15 +979,17 @@ class MPCController:
             for i in range(k):
                 self._ref_seq[k - 1, :, i * nin:(i + 1) * nin] = c @ gains[k - 1 - i]
             self._ref_seq[k - 1, :, k * nin:(k + 1) * nin] = d
+        self._end_seq = np.zeros((ns, (n + 1) * nin))
+        for i in range(n):
+            self._end_seq[:, i * nin:(i + 1) * nin] = gains[n - 1 - i]
 
     def reference_end(self, s0, r_in):
         """The reference state at stage N from state ``s0`` with input ``r_in`` (as
         :meth:`references`: held, or one input per stage, of which 0..N-1 count)."""
         r_in = np.asarray(r_in, float)
-        s = np.asarray(s0, float)
-        for k in range(self.n):
-            s = self.ref_phi @ s + self.ref_gam @ (r_in if r_in.ndim == 1 else r_in[k])
-        return s
+        if r_in.ndim == 1:
+            return self._end_s @ s0 + self._end_held @ r_in
+        return self._end_s @ s0 + self._end_seq @ r_in.ravel()
 
     def references(self, s0, r_in):
         """Sensed references (N, n_sensed) at stages 1..N from reference
@@ -1015,7 +1019,7 @@ class MPCController:
         if cold:
             lin_poses = self._held(x0)
         refs = self.references(s0, r_in)
-        q = self.q_vector(x0, refs, u_prev, self.reference_end(s0, r_in))
+        q = self.q_vector(x0, refs, u_prev, None if self._tail is None else self.reference_end(s0, r_in))
         fresh = warm is None or self.solver is None
         if fresh:
             self._used = None
