@@ -165,19 +165,18 @@ class FloorResult:
 
 
 def _canal_fine(canal: CanalParams, dt: float):
+    """The canal model sampled at ``dt`` (the diagrams' and the metric's):
+    its (A, B, C, D) as arrays, and its response from rest to a signal (the
+    exact difference equation through ``lfilter``, as the metrics filter)."""
+    from scipy.signal import lfilter
+
     from hexmca.blocks.vestibular import semicircular_canal
+    from hexmca.metrics import _difference_equation
 
     sys_ = semicircular_canal(canal, dt)
-    return (np.asarray(sys_.A), np.asarray(sys_.B)[:, 0], np.asarray(sys_.C)[0], float(sys_.D[0, 0]))
-
-
-def _simulate(a, b, c, d, u) -> np.ndarray:
-    x = np.zeros(a.shape[0])
-    y = np.empty(len(u))
-    for k, uk in enumerate(u):
-        y[k] = c @ x + d * uk
-        x = a @ x + b * uk
-    return y
+    num, den = _difference_equation(sys_)
+    return ((np.asarray(sys_.A), np.asarray(sys_.B)[:, 0], np.asarray(sys_.C)[0], float(sys_.D[0, 0])),
+            lambda u: lfilter(num, den, u))
 
 
 def _l1_bound(a, b, c, d) -> float:
@@ -268,8 +267,8 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     limits = limits or axis_limits(geometry, axis)
     thr = canal.threshold_of(axis)
     r = params.scale_rotational * scenario.omega[:, AXIS_INDEX[axis]]
-    a, b, c, dd = _canal_fine(canal, dt)
-    sv = _simulate(a, b, c, dd, r)                        # sensed scaled vehicle, every sample
+    (a, b, c, dd), sensed = _canal_fine(canal, dt)
+    sv = sensed(r)                                        # sensed scaled vehicle, every sample
     n = len(r) // m                                       # grid intervals; samples after the last are not scored
     idx = np.arange(n) * m                                # each interval's first sample
     t0 = time.perf_counter()
@@ -365,7 +364,7 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     inc = float(round(res.fun)) if res.x is not None else math.nan
     d_grid = x[iv["d"]:iv["d"] + n]
     d_fine = np.repeat(d_grid, m)
-    e_fine = _simulate(a, b, c, dd, d_fine)
+    e_fine = sensed(d_fine)
     w_fine = r[: n * m] - d_fine
     angle_fine = np.cumsum(w_fine) * dt
     angle = big_r - x[iv["D"]:iv["D"] + n]
