@@ -85,16 +85,12 @@ def score_one(args) -> dict:
     name, scenario, kwargs = args
     if name in _TEMPLATE_MCAS and set(kwargs) <= _TEMPLATE_KEYS and not (name == "classical" and "fuzzy" in kwargs):
         from hexmca.platform import default_geometry
-        from hexmca.tune.reparam import _frozen, template
+        from hexmca.tune.reparam import template, template_key
 
-        kw = dict(kwargs)
-        try:        # vestibular parameters that cannot key a template (unhashable) are built in full
-            hash((_frozen(kw.get("otolith_params")), _frozen(kw.get("canal_params"))))
-        except TypeError:
-            return score(run(name, scenario, **kwargs))
-        tp = template(name, kw.get("geometry") or default_geometry(), kw.get("otolith_params"),
-                      kw.get("canal_params"), kw.get("dt", DEFAULT_DT))
-        return score(tp.run(scenario, kw.get("params"), kw.get("fuzzy")))
+        key = (name, kwargs.get("geometry") or default_geometry(), kwargs.get("otolith_params"),
+               kwargs.get("canal_params"), kwargs.get("dt", DEFAULT_DT))
+        if template_key(*key) is not None:   # vestibular parameters that cannot key one are built in full
+            return score(template(*key).run(scenario, kwargs.get("params"), kwargs.get("fuzzy")))
     return score(run(name, scenario, **kwargs))
 
 

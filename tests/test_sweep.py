@@ -129,3 +129,15 @@ def test_templated_sets_score_as_full_builds(short):
     assert sorted(k[0] for k in reparam._TEMPLATES) == ["adaptive_joint", "classical"]   # not for channels=
     assert not same(sweep("classical", [{"geometry": rig}], short, executor=ThreadPoolExecutor(1))[0]["workspace"],
                     score(run("classical", short))["workspace"])
+
+
+def test_a_set_that_cannot_key_a_template_gets_the_full_builds_error(short):
+    """Vestibular parameters that cannot key a template (an unhashable value)
+    go to the full build, whose error names the field, not to a TypeError of
+    the template cache."""
+    bad = {"otolith_params": {"x": {}}}
+    with pytest.raises(ValueError, match="must be a OtolithParams") as got:
+        sweep("classical", [bad], short, executor=ThreadPoolExecutor(1))
+    with pytest.raises(ValueError) as want:
+        run("classical", short, **bad)
+    assert str(got.value) == str(want.value)

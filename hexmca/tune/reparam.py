@@ -137,11 +137,25 @@ def _frozen(x):
     return tuple(sorted(x.items())) if isinstance(x, Mapping) else x
 
 
+def template_key(mca: str, geometry, otolith_params, canal_params, dt: float) -> tuple | None:
+    """The key :func:`template` keeps its templates under (MCA, platform,
+    vestibular models, dt), or None when the vestibular parameters cannot key
+    one (an unhashable value)."""
+    key = (mca, json.dumps(geometry.to_dict(), sort_keys=True), _frozen(otolith_params), _frozen(canal_params),
+           dt)
+    try:
+        hash(key)
+    except TypeError:
+        return None
+    return key
+
+
 def template(mca: str, geometry, otolith_params, canal_params, dt: float) -> Template:
     """A :class:`Template` per MCA, platform, vestibular models and dt, kept
     for the process's life (a worker builds each once)."""
-    key = (mca, json.dumps(geometry.to_dict(), sort_keys=True), _frozen(otolith_params), _frozen(canal_params),
-           dt)
+    key = template_key(mca, geometry, otolith_params, canal_params, dt)
+    if key is None:
+        raise TypeError("these vestibular parameters cannot key a template (an unhashable value)")
     if key not in _TEMPLATES:
         _TEMPLATES[key] = Template(mca, geometry, otolith_params, canal_params, dt)
     return _TEMPLATES[key]
