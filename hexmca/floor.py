@@ -81,6 +81,8 @@ class AxisLimits:
     rate_pure: float         # |rate| within the leg speed limit at every angle, and whose curvature term
     #                          (dJ/dangle rate^2) uses at most half the leg acceleration limit
     accel: float             # |angular acceleration| that uses the other half at every angle
+    accel_relaxed: float = math.inf   # the whole leg acceleration limit over the fastest leg's entry at its
+    #                                   most favourable angle (inf: no acceleration limit)
 
 
 def _margins(geometry: PlatformGeometry, q: np.ndarray) -> np.ndarray:
@@ -133,7 +135,7 @@ def axis_limits(geometry: PlatformGeometry | None = None, axis: str = "yaw") -> 
     curv = np.abs(np.gradient(jac, angles, axis=0)).max()              # m/rad^2
     return AxisLimits(axis, min(pure.values()), relaxed, float(lim.leg_speed / col.min()),
                       float(min(lim.leg_speed / col.max(), math.sqrt(0.5 * lim.leg_acceleration / curv))),
-                      float(0.5 * lim.leg_acceleration / col.max()))
+                      float(0.5 * lim.leg_acceleration / col.max()), float(lim.leg_acceleration / col.min()))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -162,6 +164,13 @@ class FloorResult:
     rate_peak: float         # its largest |rate| over every sample, rad/s
     above: np.ndarray        # (n,) bool, intervals counted above the threshold
     vehicle_fraction: float  # a still platform's fraction (the scaled vehicle's sensed rate above threshold)
+    false_cues: bool         # false cues allowed (True) or kept out (False)
+    false_fraction: float    # the best motion's false cues on every sample, as the metric's av_c_false
+
+    @property
+    def floor_seconds(self) -> float:
+        """The floor as time, s (whole grid intervals)."""
+        return self.floor * self.binaries * self.step
 
 
 def _canal_fine(canal: CanalParams, dt: float):
@@ -228,7 +237,8 @@ def grid_samples(step: float, dt: float) -> int:
 def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGeometry | None = None,
                      canal: CanalParams | None = None, params: ClassicalParams | None = None,
                      step: float = 0.1, time_limit: float = 60.0, limits: AxisLimits | None = None,
-                     relaxed: bool = True, mip_rel_gap: float = 1e-4) -> FloorResult:
+                     relaxed: bool = True, mip_rel_gap: float = 1e-4, false_cues: bool = False,
+                     start: float | None = None, end: float | None = None) -> FloorResult:
     """The least fraction of the time (grid intervals) with the sensed rate error
     about ``axis`` above the canal threshold that any motion within the
     platform's range and rate limits could achieve (module doc; docs/floor.md).
@@ -245,7 +255,15 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     and acceleration limits, every sample's angle within the range (the motion
     found is within every leg and passive-joint limit, so its
     ``fine_fraction`` is achievable). ``mip_rel_gap``: HiGHS's relative gap
-    at which it stops. With no motion found within the time limit the bound
+    at which it stops. ``false_cues`` (default False): the platform's sensed
+    rate is kept from opposing the vehicle's by more than the threshold (the
+    metric's ``av_c_false``, at the interval ends) wherever the error is above
+    it too; True: any motion, false cues allowed. ``start`` (s) or None: the
+    drive from that time on, the platform at neutral and at rest there and
+    both canals at rest (what a causal MCA at rest when a manoeuvre begins
+    faces: it knows nothing of what comes); None: from the scenario's
+    first sample. ``end`` (s) or None: up to that time (None: the last
+    sample). With no motion found within the time limit the bound
     is still returned, the motion's fields NaN; ``ValueError`` when the
     limits cannot be met at all.
     """
@@ -259,6 +277,15 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     canal = canal or CanalParams()
     params = params or ClassicalParams()
     dt = scenario.dt
+    if start is not None or end is not None:
+        for name, v in (("start", start), ("end", end)):
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)
+                                      and scenario.t[0] <= v <= scenario.t[-1]):
+                raise ValueError(f"{name} must be within the scenario, {scenario.t[0]:g} to {scenario.t[-1]:g} s, "
+                                 f"got {v!r}")
+        k0 = 0 if start is None else int(np.searchsorted(scenario.t, start - 1e-9 * dt))
+        k1 = len(scenario.t) if end is None else int(np.searchsorted(scenario.t, end + 1e-9 * dt, side="right"))
+        scenario = Scenario(scenario.t[k0:k1], scenario.accel[k0:k1], scenario.omega[k0:k1], scenario.name)
     m = grid_samples(step, dt)
     if len(scenario.t) < 2 * m:
         raise ValueError(f"the scenario ({len(scenario.t)} samples) is shorter than two grid steps of {step:g} s")
@@ -315,6 +342,16 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
             e = [(iv["x0"] + i, row_c[0]), (iv["x1"] + i, row_c[1]), (iv["d"] + i, dd + extra)]
             put(e + [(iv["z"] + i, -big_m[i])], -np.inf, thr_m)
             put(e + [(iv["z"] + i, big_m[i])], -thr_m, np.inf)
+    if not false_cues:
+        # the platform's sensed rate p = sv - e: not beyond the threshold against the vehicle's
+        # (sv >= 0: e <= sv + thr; sv < 0: e >= sv - thr); implied where |e| <= thr
+        for i in range(n):
+            for row_c, extra, k in ((c, 0.0, idx[i]), (cl, c @ bl, idx[i] + m - 1)):
+                e = [(iv["x0"] + i, row_c[0]), (iv["x1"] + i, row_c[1]), (iv["d"] + i, dd + extra)]
+                if sv[k] >= 0:
+                    put(e, -np.inf, sv[k] + thr_m)
+                else:
+                    put(e, sv[k] - thr_m, np.inf)
     # the summed deficit at the end of interval i: D_i = D_(i-1) + dt m d_i (D_(-1) = 0); the angle R_i - D_i
     put([(iv["D"], 1.0), (iv["d"], -dt * m)], 0.0, 0.0)
     for i in range(1, n):
@@ -322,7 +359,15 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
 
     if relaxed:
         rng = np.full(n, limits.range_relaxed)
+        if math.isfinite(limits.accel_relaxed):
+            # the platform's mean rate over consecutive intervals differs by at most A step for any
+            # motion within the acceleration limit: |(mean r_(i+1) - mean r_i) - (d_(i+1) - d_i)| <= A step
+            dmean = np.diff(seg.mean(axis=1))
+            for i in range(n - 1):
+                put([(iv["d"] + i + 1, 1.0), (iv["d"] + i, -1.0)], dmean[i] - limits.accel_relaxed * m * dt,
+                    dmean[i] + limits.accel_relaxed * m * dt)
     else:
+        dr = r[idx[1:]] - r[idx[1:] - 1]
         # the angle inside interval i is the linear interpolation of its ends (d_i is constant there)
         # plus the reference's own departure from its chord: within range if the ends are within
         # range less that departure
@@ -331,7 +376,6 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
         bend = np.abs(part - part[:, -1:] * steps).max(axis=1)
         rng = limits.range_pure - RANGE_MARGIN - np.maximum(bend, np.r_[bend[1:], 0.0])
         # the rate step between intervals within the acceleration limit: |dr - (d_(i+1) - d_i)| <= A dt
-        dr = r[idx[1:]] - r[idx[1:] - 1]
         for i in range(n - 1):
             put([(iv["d"] + i + 1, 1.0), (iv["d"] + i, -1.0)], dr[i] - limits.accel * dt, dr[i] + limits.accel * dt)
     a_mat = coo_matrix((vals, (rows, cols)), shape=(row, nv)).tocsr()
@@ -378,7 +422,15 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
                        step=m * dt, t=scenario.t[idx].copy(), angle=angle, rate=w_fine[idx],
                        fine_angle=angle_fine, angle_peak=float(np.abs(angle_fine).max()),
                        rate_peak=float(np.abs(w_fine).max()),
-                       above=x[iv["z"]:] > 0.5, vehicle_fraction=float(np.mean(np.abs(sv) > thr)))
+                       above=x[iv["z"]:] > 0.5, vehicle_fraction=float(np.mean(np.abs(sv) > thr)),
+                       false_cues=false_cues, false_fraction=_false_fraction(sv[: n * m] - e_fine, sv[: n * m], thr)
+                       if res.x is not None else math.nan)
+
+
+def _false_fraction(platform: np.ndarray, vehicle: np.ndarray, thr: float) -> float:
+    """The fraction of samples with a false cue, as ``hexmca.metrics`` scores
+    it: the platform's sensed rate beyond the threshold against the vehicle's."""
+    return float(np.mean((np.abs(platform) > thr) & (platform * vehicle < 0)))
 
 
 # ---------------------------------------------------------------- command line
@@ -404,8 +456,29 @@ def add_parser(subparsers) -> None:
                          "the pure rotation's limit check still uses the platform)")
     sp.add_argument("--time-limit", type=_positive, default=60.0,
                     help="HiGHS's time limit per MILP, s (default 60; its best bound is still a floor)")
+    sp.add_argument("--start", type=_time, default=None, metavar="S",
+                    help="the drive from S s on, the platform at neutral and both canals at rest there (what a "
+                         "causal MCA at rest faces when a manoeuvre begins); the MCAs scored from S s too")
+    sp.add_argument("--end", type=_time, default=None, metavar="E",
+                    help="the drive up to E s (default: its end); the MCAs scored up to E s too")
+    sp.add_argument("--false-cues", action="store_true",
+                    help="let the motion give false cues (its sensed rate beyond the threshold against the "
+                         "vehicle's); default: none")
     add_file_options(sp)
     sp.set_defaults(func=_main)
+
+
+def _time(text):
+    """argparse type: a finite time >= 0, s."""
+    import argparse
+
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError(f"must be a time >= 0 s, got {text!r}")
+    return v
 
 
 def _scenarios(paths):
@@ -427,7 +500,6 @@ def _label(scenario: Scenario) -> str:
 def _main(args) -> int:
     import hexmca
     from hexmca.cli import UsageError, file_kwargs
-    from hexmca.metrics import perception
 
     def log(msg):
         print(msg, file=sys.stderr, flush=True)
@@ -439,6 +511,12 @@ def _main(args) -> int:
             grid_samples(args.step, sc.dt)
     except ValueError as exc:
         raise UsageError(f"--step: {exc}") from None
+    if args.start is not None and args.end is not None and not args.start < args.end:
+        raise UsageError(f"--end {args.end:g} must be after --start {args.start:g}")
+    for sc in scenarios:
+        for opt, v in (("--start", args.start), ("--end", args.end)):
+            if v is not None and not v <= sc.t[-1]:
+                raise UsageError(f"{opt} {v:g}: after the end of {sc.name} ({sc.t[-1]:g} s)")
     axes = tuple(dict.fromkeys(args.axis or ROTATIONAL))
     mcas = tuple(dict.fromkeys(args.mca or FLOOR_MCAS))
     geometry = kw.get("geometry") or default_geometry()
@@ -456,8 +534,7 @@ def _main(args) -> int:
         for name in mcas:
             log(f"floor: {sc.name}: running {name}")
             res = hexmca.simulate(hexmca.build(name, **kw), sc)
-            per = perception(res)
-            achieved[name] = {ax: per.get(f"av_{'xyz'[AXIS_INDEX[ax]]}_above", float("nan")) for ax in axes}
+            achieved[name] = {ax: _above_fraction(res, ax, args.start, args.end) for ax in axes}
         for ax in axes:
             out = {}
             for relaxed in (True, False):
@@ -465,43 +542,69 @@ def _main(args) -> int:
                     f"(MILP, time limit {args.time_limit:g} s)")
                 try:
                     out[relaxed] = perception_floor(sc, ax, geometry, canal, params, step=args.step,
-                                                    time_limit=args.time_limit, limits=limits[ax], relaxed=relaxed)
+                                                    time_limit=args.time_limit, limits=limits[ax], relaxed=relaxed,
+                                                    false_cues=args.false_cues, start=args.start, end=args.end)
                 except ValueError as exc:
                     raise UsageError(str(exc)) from None
             rows.append((_label(sc), ax, out[True], out[False], _motion_check(out[False], sc, geometry),
                          {n: achieved[n][ax] for n in mcas}))
-    print(format_floor(rows, mcas, geometry, limits))
+    print(format_floor(rows, mcas, geometry, limits, start=args.start, end=args.end, false_cues=args.false_cues))
     return 0
+
+
+def _above_fraction(result, axis: str, start: float | None = None, end: float | None = None) -> float:
+    """An MCA run's fraction of the time with the sensed rate error about
+    ``axis`` above the canal threshold, as :func:`hexmca.metrics.perception`
+    scores it (``av_c_above``), over the samples from ``start`` to ``end`` s
+    (None: the first, the last)."""
+    from hexmca.metrics import _vestibular
+    from hexmca.signals import names
+
+    if axis not in result.channels:
+        return float("nan")
+    n = names(axis)
+    keep = (result.t >= (-math.inf if start is None else start - 1e-9)) \
+        & (result.t <= (math.inf if end is None else end + 1e-9))
+    err = result[n.sensed_vehicle][keep] - result[n.sensed_platform][keep]
+    return float(np.mean(np.abs(err) > _vestibular(result, None, None)[axis].threshold))
 
 
 def _state(result: FloorResult) -> str:
     return "opt" if result.optimal else "lim" if result.status_code == 1 else "?"
 
 
-def format_floor(rows, mcas, geometry: PlatformGeometry, limits: dict) -> str:
+def format_floor(rows, mcas, geometry: PlatformGeometry, limits: dict, start: float | None = None,
+                 end: float | None = None, false_cues: bool = False) -> str:
     """The table of ``hexmca floor``: per scenario and axis the floor (relaxed
     limits), the pure rotation found, and each MCA's fraction above threshold."""
-    lines = [f"Perception floor: time with the sensed rate error above the canal threshold (platform {geometry.name})",
-             "axis   range pure / relaxed deg   rate pure / relaxed deg/s   accel pure deg/s^2"]
+    window = ("the whole drive" if start is None and end is None else
+              f"the drive from {start or 0:g} s" + ("" if end is None else f" to {end:g} s")
+              + ("" if start is None else ", the platform at rest at its start"))
+    lines = [f"Perception floor: time with the sensed rate error above the canal threshold (platform {geometry.name}); "
+             f"{window}; false cues {'allowed' if false_cues else 'kept out'}",
+             "axis   range pure / relaxed deg   rate pure / relaxed deg/s   accel pure / relaxed deg/s^2"]
     for ax, lim in limits.items():
         lines.append(f"{ax:<6} {math.degrees(lim.range_pure):>10.2f} / {math.degrees(lim.range_relaxed):<12.2f}"
                      f"{math.degrees(lim.rate_pure):>10.1f} / {math.degrees(lim.rate):<14.1f}"
-                     f"{math.degrees(lim.accel):>8.1f}")
+                     f"{math.degrees(lim.accel):>8.1f} / {math.degrees(lim.accel_relaxed):.1f}")
     width = max(16, *(len(r[0]) + 1 for r in rows))
-    head = (f"{'scenario':<{width}}{'axis':<7}{'floor':>8}{'gap':>7}{'s':>6}{'':>4}{'pure rot.':>10}{'gap':>7}"
-            f"{'s':>6}{'':>4}{'disp.':>7}{'viol.':>6}" + "".join(f"{n:>16}" for n in mcas))
+    head = (f"{'scenario':<{width}}{'axis':<7}{'floor':>8}{'(s)':>6}{'gap':>7}{'s':>6}{'':>4}{'pure rot.':>10}"
+            f"{'false':>7}{'gap':>7}{'s':>6}{'':>4}{'disp.':>7}{'viol.':>6}" + "".join(f"{n:>16}" for n in mcas))
     lines += ["", head]
     for name, ax, rel, pure, (disp, viol), achieved in rows:
-        lines.append(f"{name:<{width}}{ax:<7}{100 * rel.floor:>7.2f}%{100 * rel.gap:>6.1f}%{rel.seconds:>6.1f}"
-                     f"{_state(rel):>4}{100 * pure.fine_fraction:>9.2f}%{100 * pure.gap:>6.1f}%{pure.seconds:>6.1f}"
+        lines.append(f"{name:<{width}}{ax:<7}{100 * rel.floor:>7.2f}%{rel.floor_seconds:>6.1f}"
+                     f"{100 * rel.gap:>6.1f}%{rel.seconds:>6.1f}"
+                     f"{_state(rel):>4}{100 * pure.fine_fraction:>9.2f}%{100 * pure.false_fraction:>6.2f}%"
+                     f"{100 * pure.gap:>6.1f}%{pure.seconds:>6.1f}"
                      f"{_state(pure):>4}"
                      f"{disp:>7.3f}{viol:>6d}" + "".join(f"{100 * achieved[n]:>15.2f}%" for n in mcas))
     lines += ["floor: HiGHS's best bound with the relaxed limits (range with the other five coordinates free, "
-              "rate at its best angle, no acceleration limit), a floor for any motion on the grid; gap: its MIP gap "
-              "(over whole intervals); s: solve time; opt: solved to optimality, lim: stopped at the time limit "
-              "(the bound still a floor); pure rot.: the best pure rotation within the pure limits, scored on every "
-              "sample (an achievable value); disp., viol.: its largest normalised displacement and samples beyond "
-              "any limit (inverse kinematics); MCAs: metrics perception av_c_above (docs/floor.md)"]
+              "rate and acceleration at their best angle), a floor for any motion on the grid; (s): the floor as "
+              "time above; gap: its MIP gap (over whole intervals); s: solve time; opt: solved to optimality, "
+              "lim: stopped at the time limit (the bound still a floor); pure rot.: the best pure rotation within "
+              "the pure limits, scored on every sample (an achievable value); false: its false cues (as metrics "
+              "av_c_false); disp., viol.: its largest normalised displacement and samples beyond any limit "
+              "(inverse kinematics); MCAs: metrics perception av_c_above over the same samples (docs/floor.md)"]
     return "\n".join(lines)
 
 

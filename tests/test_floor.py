@@ -40,31 +40,75 @@ def test_a_small_step_is_followed():
     assert inverse_kinematics(default_geometry(), poses).within_limits.all()
 
 
-def test_a_sustained_turn_beyond_the_range_matches_the_hand_calculation():
-    """A canal that passes the rate through (time constants 1e4 and 1e5 s, so
-    the sensed error is the rate error), scaled yaw rate R = 0.2 rad/s for
-    T = 4 s after a quiet 5 s, range +-0.1 rad, rate limit W = R - thr / 2.
-    Below threshold the platform turns at >= R - thr, above it at >= -W, and
-    over the turn it gains at most 2 x 0.1 rad (pre-positioned at -0.1 in the
-    quiet lead-in), so the time above is at least
-    a = (T (R - thr) - 2 range) / (R - thr + W) = 1.261 s; the grid counts whole
-    0.1 s intervals, so the floor is a to a + 0.2 s."""
+PASS_THROUGH = CanalParams(tau_1=1e4, tau_b=1e5)
+"""A canal that passes the rate through (time constants 1e4 and 1e5 s): the
+sensed error is the rate error."""
+
+
+@pytest.mark.parametrize("false_cues", [True, False])
+def test_a_sustained_turn_beyond_the_range_matches_the_hand_calculation(false_cues):
+    """The pass-through canal, scaled yaw rate R = 0.2 rad/s for T = 4 s after
+    a quiet 5 s, range +-0.1 rad, rate limit W = R - thr / 2. Below threshold
+    the platform turns at >= R - thr; above it, at >= -W when false cues are
+    allowed, at >= -thr when they are not (its sensed rate, here its rate, not
+    beyond the threshold against the vehicle's); over the turn it gains at most
+    2 x 0.1 rad (pre-positioned at -0.1 in the quiet lead-in). So the time above
+    is at least a = (T (R - thr) - 2 range) / (R - thr + B), B = W (1.261 s) or
+    thr (2.092 s); the grid counts whole 0.1 s intervals, so the floor is a to
+    a + 0.2 s. With twice the range, 0.658 s and 1.092 s."""
     r_turn, turn, rng = 0.2, 4.0, 0.1
-    canal = CanalParams(tau_1=1e4, tau_b=1e5)
     w = r_turn - THR / 2
+    back = w if false_cues else THR
     lim = AxisLimits("yaw", rng, rng, w, w, 100.0)
     sc = _yaw_drive(12.0, [(5.0, 5.0 + turn, 2 * r_turn)])
-    res = perception_floor(sc, "yaw", canal=canal, limits=lim, time_limit=30)
-    hand = (turn * (r_turn - THR) - 2 * rng) / (r_turn - THR + w)
-    assert hand == pytest.approx(1.261, abs=1e-3)
-    seconds_above = res.floor * res.binaries * res.step
+    res = perception_floor(sc, "yaw", canal=PASS_THROUGH, limits=lim, time_limit=30, false_cues=false_cues)
+    hand = (turn * (r_turn - THR) - 2 * rng) / (r_turn - THR + back)
+    assert hand == pytest.approx(1.261 if false_cues else 2.092, abs=1e-3)
     assert res.optimal
-    assert hand - 1e-9 <= seconds_above <= hand + 2 * res.step
+    assert hand - 1e-9 <= res.floor_seconds <= hand + 2 * res.step
     assert res.floor < res.vehicle_fraction      # better than a still platform, not 0
-    # twice the range: a = (4 (R - thr) - 0.4) / (R - thr + W) = 0.658 s
-    wide = perception_floor(sc, "yaw", canal=canal, limits=dataclasses.replace(lim, range_relaxed=0.2), time_limit=30)
-    hand_wide = (turn * (r_turn - THR) - 4 * rng) / (r_turn - THR + w)
-    assert hand_wide - 1e-9 <= wide.floor * wide.binaries * wide.step <= hand_wide + 2 * wide.step
+    if not false_cues:
+        assert res.false_fraction == 0.0
+    wide = perception_floor(sc, "yaw", canal=PASS_THROUGH, limits=dataclasses.replace(lim, range_relaxed=0.2),
+                            time_limit=30, false_cues=false_cues)
+    hand_wide = (turn * (r_turn - THR) - 4 * rng) / (r_turn - THR + back)
+    assert hand_wide == pytest.approx(0.658 if false_cues else 1.092, abs=1e-3)
+    assert hand_wide - 1e-9 <= wide.floor_seconds <= hand_wide + 2 * wide.step
+
+
+def test_the_relaxed_acceleration_limit_delays_the_onset():
+    """The pass-through canal, a scaled yaw rate of R = 0.2 rad/s from 5 s to
+    9 s (on the grid), range and rate ample. Without an acceleration limit the
+    floor is 0; with A = 0.5 rad/s^2 the platform's mean rate changes by at
+    most A x 0.1 s = 0.05 rad/s from one interval to the next: from the thr
+    it may turn at before the turn (0.045 rad/s), its first two intervals of
+    the turn (0.095, 0.145 rad/s) are short of R - thr = 0.155 rad/s and the
+    third is not; after the turn, the same two intervals on the way back from
+    0.155 to thr: 0.4 s."""
+    sc = _yaw_drive(10.0, [(5.0, 9.0, 0.4)])
+    free = AxisLimits("yaw", 1.0, 1.0, 1.0, 1.0, 100.0)
+    assert perception_floor(sc, "yaw", canal=PASS_THROUGH, limits=free, time_limit=30).floor == 0.0
+    res = perception_floor(sc, "yaw", canal=PASS_THROUGH, limits=dataclasses.replace(free, accel_relaxed=0.5),
+                           time_limit=30)
+    assert res.optimal
+    assert res.floor_seconds == pytest.approx(0.4, abs=1e-9)
+
+
+def test_start_and_end_crop_the_drive():
+    """``start`` and ``end`` give the floor of the drive cut there, the
+    platform at rest at the start: the same as the cut scenario's."""
+    sc = _yaw_drive(20.0, [(2.0, 4.0, 0.5), (12.0, 13.5, 0.8)])
+    lim = AxisLimits("yaw", 0.1, 0.1, 1.0, 1.0, 100.0)
+    keep = (sc.t >= 10.0 - 1e-9) & (sc.t <= 16.0 + 1e-9)
+    cut = Scenario(sc.t[keep], sc.accel[keep], sc.omega[keep], "cut")
+    a = perception_floor(sc, "yaw", limits=lim, time_limit=30, start=10.0, end=16.0)
+    b = perception_floor(cut, "yaw", limits=lim, time_limit=30)
+    assert a.optimal and b.optimal
+    assert a.floor > 0 and a.floor == b.floor and a.binaries == b.binaries == 60
+    assert a.t[0] == pytest.approx(10.0)
+    for bad in (-1.0, 25.0, float("nan"), "10"):
+        with pytest.raises(ValueError, match="start must be within the scenario"):
+            perception_floor(sc, "yaw", limits=lim, start=bad)
 
 
 def test_floor_is_below_the_classical_mca():
@@ -115,6 +159,32 @@ def test_bad_input_names_the_field():
     tiny = AxisLimits("yaw", 1e-6, 1e-6, 1.0, 1.0, 1.0)      # less than the reference turns within 0.1 s
     with pytest.raises(ValueError, match="cannot be met"):
         perception_floor(sc, "yaw", limits=tiny, relaxed=False)
+
+
+def test_window_fraction_is_the_metric_s():
+    """The MCAs' column over the whole drive is metrics.perception's
+    av_z_above, and over a window the fraction of its samples."""
+    import hexmca
+    from hexmca.floor import _above_fraction
+    from hexmca.metrics import perception
+
+    sc = _yaw_drive(20.0, [(2.0, 6.0, 0.6)])
+    res = hexmca.simulate(hexmca.build("classical"), sc)
+    assert _above_fraction(res, "yaw") == perception(res)["av_z_above"]
+    err = np.abs(res["av_z_vehicle"] - res["av_z_platform"]) > THR
+    keep = (res.t >= 1.0 - 1e-9) & (res.t <= 8.0 + 1e-9)
+    assert _above_fraction(res, "yaw", 1.0, 8.0) == pytest.approx(err[keep].mean())
+    assert err[keep].mean() > err.mean() > 0
+
+
+def test_cli_bad_window_is_one_line(capsys):
+    from hexmca.cli import main
+
+    for argv, opt in ((["--start", "500"], "--start"), (["--start", "20", "--end", "10"], "--end"),
+                      (["--start", "-1"], "--start"), (["--end", "x"], "--end")):
+        assert main(["floor", "--axis", "yaw", "--mca", "classical", *argv]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("hexmca: error:") and opt in err[0], err
 
 
 def test_cli_bad_step_is_one_line(capsys):
