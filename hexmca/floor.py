@@ -22,12 +22,17 @@ over the platform's motion as a mixed-integer linear programme
   ``d`` (linear), the metric's own discrete model (ZOH at the scenario's
   ``dt``) stepped through each interval's samples; the angle is the platform
   rate summed over the samples from 0 at the start;
-* **constraints**: ``|angle| <= range`` and ``|w| <= rate`` from
-  :func:`axis_limits`, either relaxed (the range with the other five
-  coordinates free, the rate at its most favourable angle, no acceleration
-  limit, the angle at the interval ends: a floor for any motion) or the pure
-  rotation's (its range at every sample, its rate and acceleration at every
-  angle: the motion found is within every limit);
+* **constraints**: ``|angle| <= range``, ``|w| <= rate`` and the
+  acceleration from :func:`axis_limits`, either relaxed (the range with the
+  other five coordinates free, the rate and acceleration at their most
+  favourable angle, the angle at the interval ends: a floor for any motion)
+  or the pure rotation's (its range at every sample, its rate and
+  acceleration at every angle: the motion found is within every limit); and,
+  unless ``false_cues``, no false cue (the platform's sensed rate not beyond
+  the threshold against the vehicle's, the metric's ``av_c_false``);
+* **start**: the platform at neutral and at rest, both canals at rest, at
+  the scenario's first sample or at ``start`` (what a causal MCA at rest
+  when a manoeuvre begins faces);
 * **objective**: the number of intervals counted above the threshold, one
   binary each, the sensed error held within the threshold at the interval's
   first and last sample unless it is 1, with an exact big-M (no feasible
