@@ -175,7 +175,7 @@ class FloorResult:
     @property
     def floor_seconds(self) -> float:
         """The floor as time, s (whole grid intervals)."""
-        return self.floor * self.binaries * self.step
+        return round(self.floor * self.binaries * self.step, 9)
 
 
 def _canal_fine(canal: CanalParams, dt: float):
@@ -239,6 +239,110 @@ def grid_samples(step: float, dt: float) -> int:
     return m
 
 
+class _Grid:
+    """The canal model on the grid: interval i holds the deficit d_i over its m
+    samples, ``x_(i+1) = am x_i + bm d_i``; at its last sample ``x = al x_i +
+    bl d_i``; the sensed error ``c x + dd d_i`` (first sample) and ``cl x_i +
+    (c bl + dd) d_i`` (last)."""
+
+    def __init__(self, canal: CanalParams, dt: float, m: int, n: int):
+        (a, b, c, dd), self.sensed = _canal_fine(canal, dt)
+        self.dt, self.m, self.n = dt, m, n
+        self.idx = np.arange(n) * m                       # each interval's first sample
+        self.am, al = np.linalg.matrix_power(a, m), np.linalg.matrix_power(a, m - 1)
+        bm, bl = np.zeros(2), np.zeros(2)
+        for k in range(m):
+            bm = a @ bm + b
+            if k == m - 2:
+                bl = bm.copy()
+        self.bm, self.c, self.dd = bm, c, dd
+        self.cl, self.cbl = c @ al, c @ bl
+        self.l1 = _l1_bound(a, b, c, dd)
+
+
+class _Rows:
+    """Sparse constraint rows, added one at a time."""
+
+    def __init__(self):
+        self.rows, self.cols, self.vals, self.lo, self.hi = [], [], [], [], []
+
+    def put(self, entries, low, high):
+        row = len(self.lo)
+        for col, v in entries:
+            self.rows.append(row)
+            self.cols.append(col)
+            self.vals.append(v)
+        self.lo.append(low)
+        self.hi.append(high)
+
+    def matrix(self, nv):
+        from scipy.sparse import coo_matrix
+
+        return coo_matrix((self.vals, (self.rows, self.cols)), shape=(len(self.lo), nv)).tocsr()
+
+
+def _add_drive(rows: _Rows, col0: int, grid: _Grid, r: np.ndarray, sv: np.ndarray, limits: AxisLimits,
+               relaxed: bool, thr_m: float, false_cues: bool):
+    """The rows of one drive (scaled vehicle rate ``r``, its sensed ``sv``) over
+    the variables ``col0 + [d (n), x0 (n), x1 (n) canal state at each interval's
+    start, D (n) summed deficit, z (n binaries)]``; returns their bounds (lb, ub)
+    and the range per interval."""
+    n, m, dt, idx = grid.n, grid.m, grid.dt, grid.idx
+    am, bm, c, dd, cl, cbl = grid.am, grid.bm, grid.c, grid.dd, grid.cl, grid.cbl
+    iv = {"d": col0, "x0": col0 + n, "x1": col0 + 2 * n, "D": col0 + 3 * n, "z": col0 + 4 * n}
+    put = rows.put
+    cum_r = np.concatenate([[0.0], np.cumsum(r) * dt])    # the reference's angle before sample k: cum_r[k]
+    big_r = cum_r[idx + m]                                # ... at the end of interval i
+    seg = r[: n * m].reshape(n, m)                        # the reference's samples, per interval
+    for i in range(n - 1):
+        for s in range(2):   # x_{i+1}[s] - A^m x_i - Bm d_i = 0
+            put([(iv[f"x{s}"] + i + 1, 1.0), (iv["x0"] + i, -am[s, 0]), (iv["x1"] + i, -am[s, 1]),
+                 (iv["d"] + i, -bm[s])], 0.0, 0.0)
+    rate = limits.rate if relaxed else limits.rate_pure
+    big_m = np.maximum(np.abs(sv[idx]), np.abs(sv[idx + m - 1])) + grid.l1 * rate
+    for i in range(n):       # first and last sample of interval i: |e| <= thr + M_i z_i
+        for row_c, extra, k in ((c, 0.0, idx[i]), (cl, cbl, idx[i] + m - 1)):
+            e = [(iv["x0"] + i, row_c[0]), (iv["x1"] + i, row_c[1]), (iv["d"] + i, dd + extra)]
+            put(e + [(iv["z"] + i, -big_m[i])], -np.inf, thr_m)
+            put(e + [(iv["z"] + i, big_m[i])], -thr_m, np.inf)
+            if not false_cues:
+                # the platform's sensed rate p = sv - e: not beyond the threshold against the
+                # vehicle's (sv >= 0: e <= sv + thr; sv < 0: e >= sv - thr); implied where |e| <= thr
+                if sv[k] >= 0:
+                    put(e, -np.inf, sv[k] + thr_m)
+                else:
+                    put(e, sv[k] - thr_m, np.inf)
+    # the summed deficit at the end of interval i: D_i = D_(i-1) + dt m d_i (D_(-1) = 0); the angle R_i - D_i
+    put([(iv["D"], 1.0), (iv["d"], -dt * m)], 0.0, 0.0)
+    for i in range(1, n):
+        put([(iv["D"] + i, 1.0), (iv["D"] + i - 1, -1.0), (iv["d"] + i, -dt * m)], 0.0, 0.0)
+    if relaxed:
+        rng = np.full(n, limits.range_relaxed)
+        if math.isfinite(limits.accel_relaxed):
+            # the platform's mean rate over consecutive intervals differs by at most A step for any
+            # motion within the acceleration limit: |(mean r_(i+1) - mean r_i) - (d_(i+1) - d_i)| <= A step
+            dmean = np.diff(seg.mean(axis=1))
+            for i in range(n - 1):
+                put([(iv["d"] + i + 1, 1.0), (iv["d"] + i, -1.0)], dmean[i] - limits.accel_relaxed * m * dt,
+                    dmean[i] + limits.accel_relaxed * m * dt)
+    else:
+        dr = r[idx[1:]] - r[idx[1:] - 1]
+        # the angle inside interval i is the linear interpolation of its ends (d_i is constant there)
+        # plus the reference's own departure from its chord: within range if the ends are within
+        # range less that departure
+        steps = np.arange(m + 1) / m
+        part = np.concatenate([np.zeros((n, 1)), np.cumsum(seg, axis=1) * dt], axis=1)
+        bend = np.abs(part - part[:, -1:] * steps).max(axis=1)
+        rng = limits.range_pure - RANGE_MARGIN - np.maximum(bend, np.r_[bend[1:], 0.0])
+        # the rate step between intervals within the acceleration limit: |dr - (d_(i+1) - d_i)| <= A dt
+        for i in range(n - 1):
+            put([(iv["d"] + i + 1, 1.0), (iv["d"] + i, -1.0)], dr[i] - limits.accel * dt, dr[i] + limits.accel * dt)
+    lb = np.concatenate([seg.max(axis=1) - rate, np.full(2 * n, -np.inf), big_r - rng, np.zeros(n)])
+    ub = np.concatenate([seg.min(axis=1) + rate, np.full(2 * n, np.inf), big_r + rng, np.ones(n)])
+    lb[n] = ub[n] = lb[2 * n] = ub[2 * n] = 0.0     # canal at rest at the start
+    return lb, ub, rng
+
+
 def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGeometry | None = None,
                      canal: CanalParams | None = None, params: ClassicalParams | None = None,
                      step: float = 0.1, time_limit: float = 60.0, limits: AxisLimits | None = None,
@@ -273,7 +377,6 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     limits cannot be met at all.
     """
     from scipy.optimize import Bounds, LinearConstraint, milp
-    from scipy.sparse import coo_matrix
 
     if axis not in AXIS_INDEX:
         raise ValueError(f"axis must be one of {', '.join(ROTATIONAL)}, got {axis!r}")
@@ -299,94 +402,18 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     limits = limits or axis_limits(geometry, axis)
     thr = canal.threshold_of(axis)
     r = params.scale_rotational * scenario.omega[:, AXIS_INDEX[axis]]
-    (a, b, c, dd), sensed = _canal_fine(canal, dt)
-    sv = sensed(r)                                        # sensed scaled vehicle, every sample
     n = len(r) // m                                       # grid intervals; samples after the last are not scored
-    idx = np.arange(n) * m                                # each interval's first sample
     t0 = time.perf_counter()
-
-    # grid interval i holds d_i over its m samples: x_{i+1} = A^m x_i + Bm d_i; at its last sample
-    # x = A^(m-1) x_i + B(m-1) d_i; the sensed error is C x + D d_i
-    am, al = np.linalg.matrix_power(a, m), np.linalg.matrix_power(a, m - 1)
-    bm, bl = np.zeros(2), np.zeros(2)
-    for k in range(m):
-        bm = a @ bm + b
-        if k == m - 2:
-            bl = bm.copy()
-    cum_r = np.concatenate([[0.0], np.cumsum(r) * dt])    # the reference's angle before sample k: cum_r[k]
-    big_r = cum_r[idx + m]                                # ... at the end of interval i
-    seg = r[: n * m].reshape(n, m)                        # the reference's samples, per interval
-
-    # variables: d (n), x0 (n), x1 (n) canal state at each interval's start, D (n), z (n binaries)
+    grid = _Grid(canal, dt, m, n)
+    sensed, idx = grid.sensed, grid.idx
+    sv = sensed(r)                                        # sensed scaled vehicle, every sample
+    rows = _Rows()
+    rate = limits.rate if relaxed else limits.rate_pure
+    lb, ub, rng = _add_drive(rows, 0, grid, r, sv, limits, relaxed, thr * (1 - THRESHOLD_MARGIN), false_cues)
     nv = 5 * n
     iv = {"d": 0, "x0": n, "x1": 2 * n, "D": 3 * n, "z": 4 * n}
-    rows, cols, vals, lo, hi = [], [], [], [], []
-    row = 0
-
-    def put(entries, low, high):
-        nonlocal row
-        for col, v in entries:
-            rows.append(row)
-            cols.append(col)
-            vals.append(v)
-        lo.append(low)
-        hi.append(high)
-        row += 1
-
-    for i in range(n - 1):
-        for s in range(2):   # x_{i+1}[s] - A^m x_i - Bm d_i = 0
-            put([(iv[f"x{s}"] + i + 1, 1.0), (iv["x0"] + i, -am[s, 0]), (iv["x1"] + i, -am[s, 1]),
-                 (iv["d"] + i, -bm[s])], 0.0, 0.0)
-    cl = c @ al                                           # the last sample's output row
-    rate = limits.rate if relaxed else limits.rate_pure
-    big_m = (np.maximum(np.abs(sv[idx]), np.abs(sv[idx + m - 1]))
-             + _l1_bound(a, b, c, dd) * rate)
-    thr_m = thr * (1 - THRESHOLD_MARGIN)
-    for i in range(n):       # first and last sample of interval i: |e| <= thr + M_i z_i
-        for row_c, extra in ((c, 0.0), (cl, c @ bl)):
-            e = [(iv["x0"] + i, row_c[0]), (iv["x1"] + i, row_c[1]), (iv["d"] + i, dd + extra)]
-            put(e + [(iv["z"] + i, -big_m[i])], -np.inf, thr_m)
-            put(e + [(iv["z"] + i, big_m[i])], -thr_m, np.inf)
-    if not false_cues:
-        # the platform's sensed rate p = sv - e: not beyond the threshold against the vehicle's
-        # (sv >= 0: e <= sv + thr; sv < 0: e >= sv - thr); implied where |e| <= thr
-        for i in range(n):
-            for row_c, extra, k in ((c, 0.0, idx[i]), (cl, c @ bl, idx[i] + m - 1)):
-                e = [(iv["x0"] + i, row_c[0]), (iv["x1"] + i, row_c[1]), (iv["d"] + i, dd + extra)]
-                if sv[k] >= 0:
-                    put(e, -np.inf, sv[k] + thr_m)
-                else:
-                    put(e, sv[k] - thr_m, np.inf)
-    # the summed deficit at the end of interval i: D_i = D_(i-1) + dt m d_i (D_(-1) = 0); the angle R_i - D_i
-    put([(iv["D"], 1.0), (iv["d"], -dt * m)], 0.0, 0.0)
-    for i in range(1, n):
-        put([(iv["D"] + i, 1.0), (iv["D"] + i - 1, -1.0), (iv["d"] + i, -dt * m)], 0.0, 0.0)
-
-    if relaxed:
-        rng = np.full(n, limits.range_relaxed)
-        if math.isfinite(limits.accel_relaxed):
-            # the platform's mean rate over consecutive intervals differs by at most A step for any
-            # motion within the acceleration limit: |(mean r_(i+1) - mean r_i) - (d_(i+1) - d_i)| <= A step
-            dmean = np.diff(seg.mean(axis=1))
-            for i in range(n - 1):
-                put([(iv["d"] + i + 1, 1.0), (iv["d"] + i, -1.0)], dmean[i] - limits.accel_relaxed * m * dt,
-                    dmean[i] + limits.accel_relaxed * m * dt)
-    else:
-        dr = r[idx[1:]] - r[idx[1:] - 1]
-        # the angle inside interval i is the linear interpolation of its ends (d_i is constant there)
-        # plus the reference's own departure from its chord: within range if the ends are within
-        # range less that departure
-        steps = np.arange(m + 1) / m
-        part = np.concatenate([np.zeros((n, 1)), np.cumsum(seg, axis=1) * dt], axis=1)
-        bend = np.abs(part - part[:, -1:] * steps).max(axis=1)
-        rng = limits.range_pure - RANGE_MARGIN - np.maximum(bend, np.r_[bend[1:], 0.0])
-        # the rate step between intervals within the acceleration limit: |dr - (d_(i+1) - d_i)| <= A dt
-        for i in range(n - 1):
-            put([(iv["d"] + i + 1, 1.0), (iv["d"] + i, -1.0)], dr[i] - limits.accel * dt, dr[i] + limits.accel * dt)
-    a_mat = coo_matrix((vals, (rows, cols)), shape=(row, nv)).tocsr()
-    lb = np.concatenate([seg.max(axis=1) - rate, np.full(2 * n, -np.inf), big_r - rng, np.zeros(n)])
-    ub = np.concatenate([seg.min(axis=1) + rate, np.full(2 * n, np.inf), big_r + rng, np.ones(n)])
-    lb[iv["x0"]] = ub[iv["x0"]] = lb[iv["x1"]] = ub[iv["x1"]] = 0.0     # canal at rest at the start
+    a_mat = rows.matrix(nv)
+    lo, hi = rows.lo, rows.hi
     cost = np.zeros(nv)
     cost[iv["z"]:] = 1.0
     integrality = np.zeros(nv)
@@ -416,7 +443,7 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     e_fine = sensed(d_fine)
     w_fine = r[: n * m] - d_fine
     angle_fine = np.cumsum(w_fine) * dt
-    angle = big_r - x[iv["D"]:iv["D"] + n]
+    angle = (np.cumsum(r) * dt)[idx + m - 1] - x[iv["D"]:iv["D"] + n]
     gap = 0.0 if inc == 0 else (inc - bound_int) / inc
     return FloorResult(axis=axis, scenario=scenario.name, floor=bound_int / n, incumbent=inc / n,
                        fine_fraction=float(np.mean(np.abs(e_fine) > thr)) if res.x is not None else math.nan,
@@ -430,6 +457,122 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
                        above=x[iv["z"]:] > 0.5, vehicle_fraction=float(np.mean(np.abs(sv) > thr)),
                        false_cues=false_cues, false_fraction=_false_fraction(sv[: n * m] - e_fine, sv[: n * m], thr)
                        if res.x is not None else math.nan)
+
+
+@dataclasses.dataclass(frozen=True)
+class CausalFloorResult:
+    """A floor for a causal MCA on one axis of part of a drive (s of time above threshold)."""
+
+    axis: str
+    scenario: str
+    start: float
+    ends: tuple              # the times the manoeuvre might have ended at, s
+    ramp: float              # s, how the rate returns to 0 on the shorter drives
+    regret: float            # s, how far above its own best each shorter drive may be
+    floor_seconds: float     # HiGHS's best bound on the drive's time above: no causal motion does better
+    incumbent_seconds: float # the best motion found
+    free_seconds: float      # the drive's own floor, the future known (perception_floor)
+    alone_seconds: tuple     # each shorter drive's own best (perception_floor's best motion)
+    branch_seconds: tuple    # each shorter drive's time above in the motion found
+    optimal: bool
+    status: str
+    seconds: float
+
+
+def causal_floor(scenario: Scenario, axis: str = "yaw", start: float = 0.0, end: float | None = None,
+                 ends=(), ramp: float = 0.4, regret: float = 0.2, geometry: PlatformGeometry | None = None,
+                 canal: CanalParams | None = None, params: ClassicalParams | None = None, step: float = 0.1,
+                 time_limit: float = 300.0, limits: AxisLimits | None = None) -> CausalFloorResult:
+    """A floor for a causal MCA: the least time above the canal threshold about
+    ``axis`` on the drive from ``start`` (the platform at rest there) to
+    ``end``, of a motion that cannot tell the drive, up to each time in
+    ``ends``, from the same drive whose scaled rate about the axis returns to
+    zero from that time over ``ramp`` s (a manoeuvre that ended there), and
+    that on each of those shorter drives spends at most ``regret`` s more
+    above the threshold than the best motion for that drive alone
+    (:func:`perception_floor`'s, relaxed limits, no false cues). An MCA that
+    knows only the past moves alike on all of them until they part, so no
+    MCA that is as good on the shorter drives does better on this one. One
+    MILP over all the drives (relaxed limits, no false cues, the decisions of
+    the grid intervals that end before a drive parts shared with it).
+    ``ValueError`` for times outside the window or a bad ``ramp`` or
+    ``regret``; when the shorter drives' budgets cannot all be met, the
+    message says so (a larger ``regret``)."""
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    if axis not in AXIS_INDEX:
+        raise ValueError(f"axis must be one of {', '.join(ROTATIONAL)}, got {axis!r}")
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"causal_floor needs a hexmca Scenario, got {type(scenario).__name__}")
+    end = float(scenario.t[-1]) if end is None else end
+    ends = tuple(ends)
+    for name, v, low in (("ramp", ramp, 0.0), ("regret", regret, -1.0)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > low and v >= 0):
+            raise ValueError(f"{name} must be a finite number {'> 0' if name == 'ramp' else '>= 0'} s, got {v!r}")
+    if not ends or not all(isinstance(e, (int, float)) and math.isfinite(e) and start < e < end for e in ends):
+        raise ValueError(f"ends must be one or more times between start ({start:g} s) and end ({end:g} s), "
+                         f"got {ends!r}")
+    canal = canal or CanalParams()
+    params = params or ClassicalParams()
+    limits = limits or axis_limits(geometry, axis)
+    t0 = time.perf_counter()
+    col = AXIS_INDEX[axis]
+
+    def shorter(t_end):
+        om = scenario.omega.copy()
+        k = int(np.searchsorted(scenario.t, t_end - 1e-9 * scenario.dt))
+        om[k:, col] = om[k, col] * np.clip(1 - (scenario.t[k:] - scenario.t[k]) / ramp, 0.0, None)
+        return Scenario(scenario.t, scenario.accel, om, f"{scenario.name} ending at {t_end:g} s")
+
+    kw = dict(canal=canal, params=params, step=step, limits=limits, start=start, end=end)
+    free = perception_floor(scenario, axis, time_limit=time_limit, **kw)
+    alone = [perception_floor(shorter(e), axis, time_limit=time_limit, **kw) for e in ends]
+    if any(not math.isfinite(a.incumbent) for a in alone):
+        raise ValueError("no motion found for a shorter drive within the time limit; a longer time_limit")
+    crop = (scenario.t >= start - 1e-9 * scenario.dt) & (scenario.t <= end + 1e-9 * scenario.dt)
+    dt, m = scenario.dt, grid_samples(step, scenario.dt)
+    n = int(crop.sum()) // m
+    grid = _Grid(canal, dt, m, n)
+    thr = canal.threshold_of(axis)
+    rows = _Rows()
+    lbs, ubs, nv = [], [], 5 * n
+    drives = [scenario] + [shorter(e) for e in ends]
+    for j, drv in enumerate(drives):
+        r = params.scale_rotational * drv.omega[crop, col]
+        lb, ub, _ = _add_drive(rows, j * nv, grid, r, grid.sensed(r), limits, True, thr * (1 - THRESHOLD_MARGIN),
+                               False)
+        lbs.append(lb)
+        ubs.append(ub)
+        if j:
+            shared = math.floor((ends[j - 1] - scenario.t[crop][0]) / (m * dt) + 1e-9)
+            for i in range(shared):            # the same deficit (the same motion) until the drives part
+                rows.put([(i, 1.0), (j * nv + i, -1.0)], 0.0, 0.0)
+            budget = round(alone[j - 1].incumbent * n) + math.floor(regret / (m * dt) + 1e-9)
+            rows.put([(j * nv + 4 * n + i, 1.0) for i in range(n)], -np.inf, budget)
+    total = nv * len(drives)
+    cost = np.zeros(total)
+    cost[4 * n:nv] = 1.0
+    integrality = np.zeros(total)
+    for j in range(len(drives)):
+        integrality[j * nv + 4 * n:(j + 1) * nv] = 1
+    with _solver_output_to_stderr():
+        res = milp(cost, constraints=LinearConstraint(rows.matrix(total), rows.lo, rows.hi),
+                   integrality=integrality, bounds=Bounds(np.concatenate(lbs), np.concatenate(ubs)),
+                   options={"time_limit": float(time_limit), "disp": False})
+    if res.status == 2:
+        raise ValueError(f"no motion keeps every shorter drive within {regret:g} s of its own best: "
+                         "a larger regret")
+    bound = math.ceil(max(float(getattr(res, "mip_dual_bound", None) or 0.0), 0.0) - 1e-6)
+    found = res.x is not None
+    count = (lambda j: round(float(res.x[j * nv + 4 * n:(j + 1) * nv].round().sum()) * m * dt, 9)) if found else None
+    return CausalFloorResult(axis=axis, scenario=scenario.name, start=float(start), ends=ends, ramp=float(ramp),
+                             regret=float(regret), floor_seconds=round(bound * m * dt, 9),
+                             incumbent_seconds=count(0) if found else math.nan,
+                             free_seconds=free.floor_seconds,
+                             alone_seconds=tuple(round(a.incumbent * a.binaries * a.step, 9) for a in alone),
+                             branch_seconds=tuple(count(j) for j in range(1, len(drives))) if found else (),
+                             optimal=res.status == 0, status=str(res.message),
+                             seconds=time.perf_counter() - t0)
 
 
 def _false_fraction(platform: np.ndarray, vehicle: np.ndarray, thr: float) -> float:

@@ -193,3 +193,40 @@ def test_cli_bad_step_is_one_line(capsys):
     assert main(["floor", "--step", "0.015", "--axis", "yaw"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("hexmca: error: --step")
+
+
+def test_causal_floor_pays_for_not_knowing_the_turn_length():
+    """The default canal, range +-0.1 rad, a scaled yaw rate of 0.2 rad/s from
+    1 s to 5 s, from rest at 0.5 s. Alone, the best motion gives the cue up
+    for a while early in the turn (to keep range for its end, where the canal
+    lets the platform lag by more); a shorter turn, ending at 2 s, wants the
+    platform to follow in that first second. A motion that cannot tell the two
+    apart until 2 s and is within 0.2 s of the shorter turn's best spends more
+    time above on the long one than its own floor (1.6 s against 1.3 s, solved
+    to optimality); with a regret as long as the drive it is that floor; the
+    shorter drive's budget holds."""
+    from hexmca.floor import causal_floor
+
+    sc = _yaw_drive(8.0, [(1.0, 5.0, 0.4)])
+    lim = AxisLimits("yaw", 0.1, 0.1, 1.0, 1.0, 100.0)
+    kw = dict(limits=lim, start=0.5, end=8.0, ends=(2.0,), time_limit=60)
+    tight = causal_floor(sc, "yaw", regret=0.2, **kw)
+    loose = causal_floor(sc, "yaw", regret=8.0, **kw)
+    assert tight.optimal and loose.optimal
+    assert loose.floor_seconds == pytest.approx(loose.free_seconds, abs=1e-9)
+    assert tight.floor_seconds >= tight.free_seconds + 0.2
+    assert tight.alone_seconds[0] <= tight.branch_seconds[0] <= tight.alone_seconds[0] + 0.2 + 1e-9
+    alone = perception_floor(sc, "yaw", limits=lim, start=0.5, end=8.0, time_limit=60)
+    assert tight.free_seconds == alone.floor_seconds
+
+
+def test_causal_floor_bad_input():
+    from hexmca.floor import causal_floor
+
+    sc = _yaw_drive(8.0, [(1.0, 5.0, 0.4)])
+    lim = AxisLimits("yaw", 0.1, 0.1, 1.0, 1.0, 100.0)
+    for kw, msg in ((dict(ends=()), "ends"), (dict(ends=(9.0,)), "ends"), (dict(ends=(0.2,)), "ends"),
+                    (dict(ends=(2.0,), ramp=0.0), "ramp"), (dict(ends=(2.0,), regret=float("nan")), "regret"),
+                    (dict(ends=(2.0,), regret=-1.0), "regret")):
+        with pytest.raises(ValueError, match=msg):
+            causal_floor(sc, "yaw", start=0.5, limits=lim, **kw)
