@@ -51,6 +51,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import math
+import numbers
 import os
 import sys
 import time
@@ -177,6 +178,11 @@ class FloorResult:
         """The floor as time, s (whole grid intervals)."""
         return round(self.floor * self.binaries * self.step, 9)
 
+    @property
+    def incumbent_seconds(self) -> float:
+        """The best motion found's time above, s (whole grid intervals)."""
+        return round(self.incumbent * self.binaries * self.step, 9)
+
 
 def _canal_fine(canal: CanalParams, dt: float):
     """The canal model sampled at ``dt`` (the diagrams' and the metric's):
@@ -239,6 +245,26 @@ def grid_samples(step: float, dt: float) -> int:
     return m
 
 
+def _is_time(v) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _window(scenario: Scenario, start: float | None, end: float | None) -> Scenario:
+    """The samples of ``scenario`` from ``start`` to ``end`` s (None: its first,
+    its last); ``ValueError`` for a time outside it or an empty window."""
+    if start is None and end is None:
+        return scenario
+    t, dt = scenario.t, scenario.dt
+    for name, v in (("start", start), ("end", end)):
+        if v is not None and not (_is_time(v) and t[0] <= v <= t[-1]):
+            raise ValueError(f"{name} must be a time within the scenario, {t[0]:g} to {t[-1]:g} s, got {v!r}")
+    if start is not None and end is not None and not start < end:
+        raise ValueError(f"end ({end:g} s) must be after start ({start:g} s)")
+    k0 = 0 if start is None else int(np.searchsorted(t, start - 1e-9 * dt))
+    k1 = len(t) if end is None else int(np.searchsorted(t, end + 1e-9 * dt, side="right"))
+    return Scenario(t[k0:k1], scenario.accel[k0:k1], scenario.omega[k0:k1], scenario.name)
+
+
 class _Grid:
     """The canal model on the grid: interval i holds the deficit d_i over its m
     samples, ``x_(i+1) = am x_i + bm d_i``; at its last sample ``x = al x_i +
@@ -282,11 +308,15 @@ class _Rows:
 
 
 def _add_drive(rows: _Rows, col0: int, grid: _Grid, r: np.ndarray, sv: np.ndarray, limits: AxisLimits,
-               relaxed: bool, thr_m: float, false_cues: bool):
+               relaxed: bool, thr: float, false_cues: bool):
     """The rows of one drive (scaled vehicle rate ``r``, its sensed ``sv``) over
     the variables ``col0 + [d (n), x0 (n), x1 (n) canal state at each interval's
     start, D (n) summed deficit, z (n binaries)]``; returns their bounds (lb, ub)
     and the range per interval."""
+    # the rows hold the error (and the platform's sensed rate against the vehicle's) within
+    # threshold (1 - THRESHOLD_MARGIN): a motion at a row's bound within HiGHS's tolerance is
+    # then not above the threshold (nor a false cue) by the metric's strict > either
+    thr_m = thr * (1 - THRESHOLD_MARGIN)
     n, m, dt, idx = grid.n, grid.m, grid.dt, grid.idx
     am, bm, c, dd, cl, cbl = grid.am, grid.bm, grid.c, grid.dd, grid.cl, grid.cbl
     iv = {"d": col0, "x0": col0 + n, "x1": col0 + 2 * n, "D": col0 + 3 * n, "z": col0 + 4 * n}
@@ -307,10 +337,11 @@ def _add_drive(rows: _Rows, col0: int, grid: _Grid, r: np.ndarray, sv: np.ndarra
             put(e + [(iv["z"] + i, big_m[i])], -thr_m, np.inf)
             if not false_cues:
                 # the platform's sensed rate p = sv - e: not beyond the threshold against the
-                # vehicle's (sv >= 0: e <= sv + thr; sv < 0: e >= sv - thr); implied where |e| <= thr
-                if sv[k] >= 0:
+                # vehicle's (sv > 0: e <= sv + thr; sv < 0: e >= sv - thr; sv = 0: no false cue, as
+                # the metric's p v < 0); implied where |e| <= thr
+                if sv[k] > 0:
                     put(e, -np.inf, sv[k] + thr_m)
-                else:
+                elif sv[k] < 0:
                     put(e, sv[k] - thr_m, np.inf)
     # the summed deficit at the end of interval i: D_i = D_(i-1) + dt m d_i (D_(-1) = 0); the angle R_i - D_i
     put([(iv["D"], 1.0), (iv["d"], -dt * m)], 0.0, 0.0)
@@ -321,10 +352,15 @@ def _add_drive(rows: _Rows, col0: int, grid: _Grid, r: np.ndarray, sv: np.ndarra
         if math.isfinite(limits.accel_relaxed):
             # the platform's mean rate over consecutive intervals differs by at most A step for any
             # motion within the acceleration limit: |(mean r_(i+1) - mean r_i) - (d_(i+1) - d_i)| <= A step
-            dmean = np.diff(seg.mean(axis=1))
+            acc = limits.accel_relaxed
+            means = seg.mean(axis=1)
+            dmean = np.diff(means)
             for i in range(n - 1):
-                put([(iv["d"] + i + 1, 1.0), (iv["d"] + i, -1.0)], dmean[i] - limits.accel_relaxed * m * dt,
-                    dmean[i] + limits.accel_relaxed * m * dt)
+                put([(iv["d"] + i + 1, 1.0), (iv["d"] + i, -1.0)], dmean[i] - acc * m * dt, dmean[i] + acc * m * dt)
+            # from rest: the first interval's mean rate within A dt (m + 1) / 2 (the rate at its j-th
+            # sample within A (j + 1) dt)
+            reach = acc * dt * (m + 1) / 2
+            put([(iv["d"], 1.0)], means[0] - reach, means[0] + reach)
     else:
         dr = r[idx[1:]] - r[idx[1:] - 1]
         # the angle inside interval i is the linear interpolation of its ends (d_i is constant there)
@@ -334,9 +370,11 @@ def _add_drive(rows: _Rows, col0: int, grid: _Grid, r: np.ndarray, sv: np.ndarra
         part = np.concatenate([np.zeros((n, 1)), np.cumsum(seg, axis=1) * dt], axis=1)
         bend = np.abs(part - part[:, -1:] * steps).max(axis=1)
         rng = limits.range_pure - RANGE_MARGIN - np.maximum(bend, np.r_[bend[1:], 0.0])
-        # the rate step between intervals within the acceleration limit: |dr - (d_(i+1) - d_i)| <= A dt
+        # the rate step between intervals within the acceleration limit: |dr - (d_(i+1) - d_i)| <= A dt,
+        # and from rest to the first sample: |r_0 - d_0| <= A dt
         for i in range(n - 1):
             put([(iv["d"] + i + 1, 1.0), (iv["d"] + i, -1.0)], dr[i] - limits.accel * dt, dr[i] + limits.accel * dt)
+        put([(iv["d"], 1.0)], r[0] - limits.accel * dt, r[0] + limits.accel * dt)
     lb = np.concatenate([seg.max(axis=1) - rate, np.full(2 * n, -np.inf), big_r - rng, np.zeros(n)])
     ub = np.concatenate([seg.min(axis=1) + rate, np.full(2 * n, np.inf), big_r + rng, np.ones(n)])
     lb[n] = ub[n] = lb[2 * n] = ub[2 * n] = 0.0     # canal at rest at the start
@@ -359,8 +397,8 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     ``step``: the grid, a whole number of the scenario's samples;
     ``time_limit``: HiGHS's, s (its best bound is still a valid floor).
     ``relaxed`` (default): the range with the other five coordinates free,
-    the rate at its most favourable angle, no acceleration limit (a floor for
-    any motion of the platform); ``False``: the pure rotation's range, rate
+    the rate and acceleration at their most favourable angle (a floor for any
+    motion of the platform, up to those two, docs/floor.md); ``False``: the pure rotation's range, rate
     and acceleration limits, every sample's angle within the range (the motion
     found is within every leg and passive-joint limit, so its
     ``fine_fraction`` is achievable). ``mip_rel_gap``: HiGHS's relative gap
@@ -368,9 +406,10 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     rate is kept from opposing the vehicle's by more than the threshold (the
     metric's ``av_c_false``, at the interval ends) wherever the error is above
     it too; True: any motion, false cues allowed. ``start`` (s) or None: the
-    drive from that time on, the platform at neutral and at rest there and
-    both canals at rest (what a causal MCA at rest when a manoeuvre begins
-    faces: it knows nothing of what comes); None: from the scenario's
+    drive from that time on, the platform at neutral and at rest there (its
+    first rate within the acceleration limit from 0) and both canals at
+    rest (what a causal MCA at rest when a manoeuvre begins faces: it knows
+    nothing of what comes); None: from the scenario's
     first sample. ``end`` (s) or None: up to that time (None: the last
     sample). With no motion found within the time limit the bound
     is still returned, the motion's fields NaN; ``ValueError`` when the
@@ -385,15 +424,7 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     canal = canal or CanalParams()
     params = params or ClassicalParams()
     dt = scenario.dt
-    if start is not None or end is not None:
-        for name, v in (("start", start), ("end", end)):
-            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)
-                                      and scenario.t[0] <= v <= scenario.t[-1]):
-                raise ValueError(f"{name} must be within the scenario, {scenario.t[0]:g} to {scenario.t[-1]:g} s, "
-                                 f"got {v!r}")
-        k0 = 0 if start is None else int(np.searchsorted(scenario.t, start - 1e-9 * dt))
-        k1 = len(scenario.t) if end is None else int(np.searchsorted(scenario.t, end + 1e-9 * dt, side="right"))
-        scenario = Scenario(scenario.t[k0:k1], scenario.accel[k0:k1], scenario.omega[k0:k1], scenario.name)
+    scenario = _window(scenario, start, end)
     m = grid_samples(step, dt)
     if len(scenario.t) < 2 * m:
         raise ValueError(f"the scenario ({len(scenario.t)} samples) is shorter than two grid steps of {step:g} s")
@@ -409,7 +440,7 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     sv = sensed(r)                                        # sensed scaled vehicle, every sample
     rows = _Rows()
     rate = limits.rate if relaxed else limits.rate_pure
-    lb, ub, rng = _add_drive(rows, 0, grid, r, sv, limits, relaxed, thr * (1 - THRESHOLD_MARGIN), false_cues)
+    lb, ub, rng = _add_drive(rows, 0, grid, r, sv, limits, relaxed, thr, false_cues)
     nv = 5 * n
     iv = {"d": 0, "x0": n, "x1": 2 * n, "D": 3 * n, "z": 4 * n}
     a_mat = rows.matrix(nv)
@@ -472,7 +503,7 @@ class CausalFloorResult:
     floor_seconds: float     # HiGHS's best bound on the drive's time above: no causal motion does better
     incumbent_seconds: float # the best motion found
     free_seconds: float      # the drive's own floor, the future known (perception_floor)
-    alone_seconds: tuple     # each shorter drive's own best (perception_floor's best motion)
+    alone_seconds: tuple     # each shorter drive's own best: the best pure rotation found for it alone
     branch_seconds: tuple    # each shorter drive's time above in the motion found
     optimal: bool
     status: str
@@ -489,12 +520,14 @@ def causal_floor(scenario: Scenario, axis: str = "yaw", start: float = 0.0, end:
     ``ends``, from the same drive whose scaled rate about the axis returns to
     zero from that time over ``ramp`` s (a manoeuvre that ended there), and
     that on each of those shorter drives spends at most ``regret`` s more
-    above the threshold than the best motion for that drive alone
-    (:func:`perception_floor`'s, relaxed limits, no false cues). An MCA that
-    knows only the past moves alike on all of them until they part, so no
-    MCA that is as good on the shorter drives does better on this one. One
-    MILP over all the drives (relaxed limits, no false cues, the decisions of
-    the grid intervals that end before a drive parts shared with it).
+    above the threshold than the best pure rotation found for that drive
+    alone (:func:`perception_floor` with ``relaxed=False``: a motion within
+    every limit, without false cues). An MCA that knows only the past moves
+    alike on all of them until they part, so no MCA that is as good on the
+    shorter drives does better on this one. One MILP over all the drives
+    (relaxed limits, no false cues, the decisions of the grid intervals that
+    end before a drive parts shared with it; a floor on the grid, as
+    :func:`perception_floor`'s).
     ``ValueError`` for times outside the window or a bad ``ramp`` or
     ``regret``; when the shorter drives' budgets cannot all be met, the
     message says so (a larger ``regret``)."""
@@ -504,12 +537,19 @@ def causal_floor(scenario: Scenario, axis: str = "yaw", start: float = 0.0, end:
         raise ValueError(f"axis must be one of {', '.join(ROTATIONAL)}, got {axis!r}")
     if not isinstance(scenario, Scenario):
         raise ValueError(f"causal_floor needs a hexmca Scenario, got {type(scenario).__name__}")
+    if not _is_time(start):
+        raise ValueError(f"start must be a time within the scenario, s, got {start!r}")
     end = float(scenario.t[-1]) if end is None else end
-    ends = tuple(ends)
-    for name, v, low in (("ramp", ramp, 0.0), ("regret", regret, -1.0)):
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > low and v >= 0):
-            raise ValueError(f"{name} must be a finite number {'> 0' if name == 'ramp' else '>= 0'} s, got {v!r}")
-    if not ends or not all(isinstance(e, (int, float)) and math.isfinite(e) and start < e < end for e in ends):
+    _window(scenario, start, end)                 # both within the scenario, start before end
+    if not (_is_time(ramp) and ramp > 0):
+        raise ValueError(f"ramp must be a finite number > 0 s, got {ramp!r}")
+    if not (_is_time(regret) and regret >= 0):
+        raise ValueError(f"regret must be a finite number >= 0 s, got {regret!r}")
+    try:
+        ends = tuple(ends)
+    except TypeError:
+        raise ValueError(f"ends must be a sequence of times, s, got {ends!r}") from None
+    if not ends or not all(_is_time(e) and start < e < end for e in ends):
         raise ValueError(f"ends must be one or more times between start ({start:g} s) and end ({end:g} s), "
                          f"got {ends!r}")
     canal = canal or CanalParams()
@@ -526,25 +566,26 @@ def causal_floor(scenario: Scenario, axis: str = "yaw", start: float = 0.0, end:
 
     kw = dict(canal=canal, params=params, step=step, limits=limits, start=start, end=end)
     free = perception_floor(scenario, axis, time_limit=time_limit, **kw)
-    alone = [perception_floor(shorter(e), axis, time_limit=time_limit, **kw) for e in ends]
+    # each shorter drive's budget: the best motion found for it alone within the pure rotation's
+    # limits (one the platform can make) plus the regret
+    alone = [perception_floor(shorter(e), axis, time_limit=time_limit, relaxed=False, **kw) for e in ends]
     if any(not math.isfinite(a.incumbent) for a in alone):
         raise ValueError("no motion found for a shorter drive within the time limit; a longer time_limit")
-    crop = (scenario.t >= start - 1e-9 * scenario.dt) & (scenario.t <= end + 1e-9 * scenario.dt)
     dt, m = scenario.dt, grid_samples(step, scenario.dt)
-    n = int(crop.sum()) // m
+    t_win = _window(scenario, start, end).t
+    n = len(t_win) // m
     grid = _Grid(canal, dt, m, n)
     thr = canal.threshold_of(axis)
     rows = _Rows()
     lbs, ubs, nv = [], [], 5 * n
     drives = [scenario] + [shorter(e) for e in ends]
     for j, drv in enumerate(drives):
-        r = params.scale_rotational * drv.omega[crop, col]
-        lb, ub, _ = _add_drive(rows, j * nv, grid, r, grid.sensed(r), limits, True, thr * (1 - THRESHOLD_MARGIN),
-                               False)
+        r = params.scale_rotational * _window(drv, start, end).omega[:, col]
+        lb, ub, _ = _add_drive(rows, j * nv, grid, r, grid.sensed(r), limits, True, thr, False)
         lbs.append(lb)
         ubs.append(ub)
         if j:
-            shared = math.floor((ends[j - 1] - scenario.t[crop][0]) / (m * dt) + 1e-9)
+            shared = math.floor((ends[j - 1] - t_win[0]) / (m * dt) + 1e-9)
             for i in range(shared):            # the same deficit (the same motion) until the drives part
                 rows.put([(i, 1.0), (j * nv + i, -1.0)], 0.0, 0.0)
             budget = round(alone[j - 1].incumbent * n) + math.floor(regret / (m * dt) + 1e-9)
@@ -569,7 +610,7 @@ def causal_floor(scenario: Scenario, axis: str = "yaw", start: float = 0.0, end:
                              regret=float(regret), floor_seconds=round(bound * m * dt, 9),
                              incumbent_seconds=count(0) if found else math.nan,
                              free_seconds=free.floor_seconds,
-                             alone_seconds=tuple(round(a.incumbent * a.binaries * a.step, 9) for a in alone),
+                             alone_seconds=tuple(a.incumbent_seconds for a in alone),
                              branch_seconds=tuple(count(j) for j in range(1, len(drives))) if found else (),
                              optimal=res.status == 0, status=str(res.message),
                              seconds=time.perf_counter() - t0)
@@ -665,6 +706,10 @@ def _main(args) -> int:
         for opt, v in (("--start", args.start), ("--end", args.end)):
             if v is not None and not v <= sc.t[-1]:
                 raise UsageError(f"{opt} {v:g}: after the end of {sc.name} ({sc.t[-1]:g} s)")
+        span = (sc.t[-1] if args.end is None else args.end) - (sc.t[0] if args.start is None else args.start)
+        if span < 2 * args.step - 1e-9:
+            raise UsageError(f"--start/--end: the window of {sc.name} ({span:g} s) is shorter than two grid steps "
+                             f"of {args.step:g} s")
     axes = tuple(dict.fromkeys(args.axis or ROTATIONAL))
     mcas = tuple(dict.fromkeys(args.mca or FLOOR_MCAS))
     geometry = kw.get("geometry") or default_geometry()

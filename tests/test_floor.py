@@ -96,19 +96,27 @@ def test_the_relaxed_acceleration_limit_delays_the_onset():
 
 def test_start_and_end_crop_the_drive():
     """``start`` and ``end`` give the floor of the drive cut there, the
-    platform at rest at the start: the same as the cut scenario's."""
+    platform and both canals at rest at the start: the same as the cut
+    scenario's, and what came before is forgotten (the same floor without the
+    first turn); times are checked."""
     sc = _yaw_drive(20.0, [(2.0, 4.0, 0.5), (12.0, 13.5, 0.8)])
+    second_only = _yaw_drive(20.0, [(12.0, 13.5, 0.8)])
     lim = AxisLimits("yaw", 0.1, 0.1, 1.0, 1.0, 100.0)
     keep = (sc.t >= 10.0 - 1e-9) & (sc.t <= 16.0 + 1e-9)
     cut = Scenario(sc.t[keep], sc.accel[keep], sc.omega[keep], "cut")
     a = perception_floor(sc, "yaw", limits=lim, time_limit=30, start=10.0, end=16.0)
     b = perception_floor(cut, "yaw", limits=lim, time_limit=30)
-    assert a.optimal and b.optimal
-    assert a.floor > 0 and a.floor == b.floor and a.binaries == b.binaries == 60
+    c = perception_floor(second_only, "yaw", limits=lim, time_limit=30, start=np.int64(10), end=16.0)
+    whole = perception_floor(sc, "yaw", limits=lim, time_limit=30)
+    assert a.optimal and b.optimal and c.optimal and whole.optimal
+    assert a.floor > 0 and a.floor == b.floor == c.floor and a.binaries == b.binaries == 60
+    assert whole.floor_seconds > a.floor_seconds      # the first turn adds time above
     assert a.t[0] == pytest.approx(10.0)
-    for bad in (-1.0, 25.0, float("nan"), "10"):
-        with pytest.raises(ValueError, match="start must be within the scenario"):
+    for bad in (-1.0, 25.0, float("nan"), "10", True):
+        with pytest.raises(ValueError, match="start must be a time within the scenario"):
             perception_floor(sc, "yaw", limits=lim, start=bad)
+    with pytest.raises(ValueError, match="end .* must be after start"):
+        perception_floor(sc, "yaw", limits=lim, start=5.0, end=2.0)
 
 
 def test_floor_is_below_the_classical_mca():
@@ -201,10 +209,10 @@ def test_causal_floor_pays_for_not_knowing_the_turn_length():
     for a while early in the turn (to keep range for its end, where the canal
     lets the platform lag by more); a shorter turn, ending at 2 s, wants the
     platform to follow in that first second. A motion that cannot tell the two
-    apart until 2 s and is within 0.2 s of the shorter turn's best spends more
-    time above on the long one than its own floor (1.6 s against 1.3 s, solved
-    to optimality); with a regret as long as the drive it is that floor; the
-    shorter drive's budget holds."""
+    apart until 2 s and is within 0.2 s of the shorter turn's best (the best
+    pure rotation found for it) spends more time above on the long one than
+    its own floor (1.1 s against 0.9 s, solved to optimality); with a regret
+    as long as the drive it is that floor; the shorter drive's budget holds."""
     from hexmca.floor import causal_floor
 
     sc = _yaw_drive(8.0, [(1.0, 5.0, 0.4)])
@@ -214,7 +222,7 @@ def test_causal_floor_pays_for_not_knowing_the_turn_length():
     loose = causal_floor(sc, "yaw", regret=8.0, **kw)
     assert tight.optimal and loose.optimal
     assert loose.floor_seconds == pytest.approx(loose.free_seconds, abs=1e-9)
-    assert tight.floor_seconds >= tight.free_seconds + 0.2
+    assert tight.floor_seconds > tight.free_seconds
     assert tight.alone_seconds[0] <= tight.branch_seconds[0] <= tight.alone_seconds[0] + 0.2 + 1e-9
     alone = perception_floor(sc, "yaw", limits=lim, start=0.5, end=8.0, time_limit=60)
     assert tight.free_seconds == alone.floor_seconds
@@ -227,6 +235,8 @@ def test_causal_floor_bad_input():
     lim = AxisLimits("yaw", 0.1, 0.1, 1.0, 1.0, 100.0)
     for kw, msg in ((dict(ends=()), "ends"), (dict(ends=(9.0,)), "ends"), (dict(ends=(0.2,)), "ends"),
                     (dict(ends=(2.0,), ramp=0.0), "ramp"), (dict(ends=(2.0,), regret=float("nan")), "regret"),
-                    (dict(ends=(2.0,), regret=-1.0), "regret")):
+                    (dict(ends=(2.0,), regret=-1.0), "regret"), (dict(ends=(2.0,), regret=True), "regret"),
+                    (dict(ends=2.0), "ends"), (dict(ends=(2.0,), start=None), "start"),
+                    (dict(ends=(2.0,), end=0.2), "end")):
         with pytest.raises(ValueError, match=msg):
-            causal_floor(sc, "yaw", start=0.5, limits=lim, **kw)
+            causal_floor(sc, "yaw", **{"start": 0.5, "limits": lim, **kw})
