@@ -165,7 +165,14 @@ class MPCParams(_Params):
     this fraction of the canal threshold (soft; None: no such rows).
     ``forecast_tau`` (s): the causal forecast of the vehicle input over the
     horizon decays with this time constant (None: held; the default, 1 s, was
-    chosen on both shipped drives, docs/mpc.md). ``brake_tau`` (s): the
+    chosen on both shipped drives, docs/mpc.md). ``forecast_trend`` (s) or
+    None (off): the forecast adds the input's current trend, ``r(t) = (r0 +
+    rdot tau_r (1 - exp(-t / tau_r))) exp(-t / forecast_tau)`` with ``tau_r``
+    this value and ``rdot`` the input's rate of change low-passed with
+    ``trend_filter`` (s; 0: the last difference); the extrapolated change
+    ``rdot tau_r`` is clipped to ``trend_cap`` times the channel's perception
+    threshold, so a noisy input cannot make the forecast wild (docs/mpc.md).
+    ``brake_tau`` (s): the
     fallback's braking once the plan is used up. ``yaw_tail``: the yaw
     tail's weight, in units of the sensed yaw-rate error's (0: no tail); the
     tail is the sensed yaw-rate error that the platform's and the
@@ -200,6 +207,9 @@ class MPCParams(_Params):
     matrix_tol: float = 0.02
     perception: float | None = 0.7
     forecast_tau: float | None = 1.0
+    forecast_trend: float | None = None
+    trend_filter: float = 0.05
+    trend_cap: float = 5.0
     brake_tau: float = 1.0
     yaw_tail: float = 1.0
     tail_seconds: float = 5.0
@@ -235,6 +245,10 @@ class MPCParams(_Params):
             check_positive("perception", self.perception)
         if self.forecast_tau is not None:
             check_positive("forecast_tau", self.forecast_tau, "s")
+        if self.forecast_trend is not None:
+            check_positive("forecast_trend", self.forecast_trend, "s")
+        check_nonnegative("trend_filter", self.trend_filter)
+        check_positive("trend_cap", self.trend_cap)
         check_nonnegative("yaw_tail", self.yaw_tail)
         check_positive("tail_seconds", self.tail_seconds, "s")
         if self.r_acc + self.rd_acc == 0 or self.r_alpha + self.rd_alpha == 0:
@@ -1107,6 +1121,15 @@ class MPCBlock:
         nx, nd, nr = ctrl.nx, ctrl.nd, ctrl.ref[0].shape[0]
         nin = ctrl.ref[1].shape[1]
         sizes = {"x": nx, "u": nd, "s": nr, "r": nin, "plan": ctrl.m * nd, "age": 1, "flag": 1}
+        p = ctrl.p
+        self._trend = None
+        if preview is None and p.forecast_trend is not None:
+            # the input's trend: its rate of change, low-passed (a state), over the forecast
+            sizes["trend"] = nin
+            tr, steps = p.forecast_trend, np.arange(ctrl.n + 1) * p.step
+            gain = 1.0 if p.trend_filter == 0 else -math.expm1(-dt / p.trend_filter)
+            cap = p.trend_cap * np.concatenate([ctrl.otolith_threshold, ctrl.canal_threshold])
+            self._trend = (gain, tr * -np.expm1(-steps / tr), cap / tr)
         self.sl, pos = {}, 0
         for k, v in sizes.items():
             self.sl[k] = slice(pos, pos + v)
@@ -1127,12 +1150,13 @@ class MPCBlock:
                 self._out.append(("rot", i, list(cues.tilt).index(a) if a in cues.tilt else None))
         self._tilt_w = m.omega_tilt
 
-    def _r_in(self, t, u):
-        """Reference input over the horizon: held (causal) or the preview."""
+    def _r_in(self, t, u, rate=None):
+        """Reference input over the horizon: the causal forecast of ``u`` (held or
+        decaying; with ``forecast_trend``, ``rate`` its trend, the low-passed rate
+        of change) or the preview."""
         if self.preview is None:
-            if self._decay is None:
-                return u
-            return self._decay[:, None] * u[None, :]
+            r = u[None, :] if self._trend is None or rate is None else u + self._trend[1][:, None] * rate
+            return r if self._decay is None else self._decay[:, None] * r
         k0 = round(t / self.dt) + 1
         idx = k0 + np.round(np.arange(self.c.n + 1) * self.c.p.step / self.dt).astype(int)
         idx = np.minimum(idx, self.preview.shape[1] - 1)
@@ -1152,6 +1176,14 @@ class MPCBlock:
         uin = u if good else x[sl["r"]]
         s1 = self.ref_phi @ s + self.ref_gam @ uin
         xn[sl["x"]], xn[sl["s"]], xn[sl["r"]] = xm1, s1, uin
+        rate = None
+        if self._trend is not None:
+            # the trend: the last difference low-passed, clipped so that the extrapolated
+            # change stays within trend_cap thresholds (a noisy or jumping input)
+            gain, _, lim = self._trend
+            prev = x[sl["trend"]]
+            rate = np.clip(prev + gain * ((uin - x[sl["r"]]) / self.dt - prev), -lim, lim)
+            xn[sl["trend"]] = rate
         warm = None
         if self._last is not None and self._last[0] == x.tobytes():
             warm = (self._last[1], self._last[2])
@@ -1160,7 +1192,7 @@ class MPCBlock:
             lin = None
         z = last = None
         if good and np.all(np.isfinite(xm1)):
-            r_in = self._r_in(t, uin)
+            r_in = self._r_in(t, uin, rate)
             z, _, _, last = c.solve(xm1, s1, r_in, ucur, lin, warm)
             if z is not None and last is not None and c.p.relinearise is not None:
                 # the joint-space rows hold near the poses they were linearised at: when the
