@@ -179,13 +179,6 @@ class MPCParams(_Params):
     reference's canal states still hold at the end of the horizon, decaying
     freely over ``tail_seconds`` (s) beyond it, squared and integrated (the
     default, 1 and 5 s, chosen on the reference drive, docs/mpc.md).
-    ``yaw_band`` (None: off): a dead zone on the sensed yaw-rate error at the
-    end of each input block, ``yaw_band`` times the canal threshold wide; the
-    excess beyond it (its own slack per block, rad/s) costs
-    ``yaw_band_linear`` ((rad/s)^-1) times it plus ``yaw_band_quadratic``
-    ((rad/s)^-2) times half its square, per second; the quadratic cost on
-    the sensed yaw-rate error (not the yaw tail's) is then scaled by
-    ``yaw_band_inside``.
     """
 
     horizon: int = 20
@@ -220,10 +213,6 @@ class MPCParams(_Params):
     brake_tau: float = 1.0
     yaw_tail: float = 1.0
     tail_seconds: float = 5.0
-    yaw_band: float | None = None
-    yaw_band_linear: float = 15.0
-    yaw_band_quadratic: float = 30.0
-    yaw_band_inside: float = 1.0
 
     def __post_init__(self):
         if not isinstance(self.horizon, int) or self.horizon < 1:
@@ -262,10 +251,6 @@ class MPCParams(_Params):
         check_positive("trend_cap", self.trend_cap)
         check_nonnegative("yaw_tail", self.yaw_tail)
         check_positive("tail_seconds", self.tail_seconds, "s")
-        if self.yaw_band is not None:
-            check_positive("yaw_band", self.yaw_band)
-        for n in ("yaw_band_linear", "yaw_band_quadratic", "yaw_band_inside"):
-            check_nonnegative(n, getattr(self, n))
         if self.r_acc + self.rd_acc == 0 or self.r_alpha + self.rd_alpha == 0:
             raise ValueError("each input needs a positive input or input-rate penalty")
 
@@ -574,10 +559,6 @@ class MPCController:
         # for its perception rows (tilt, sensed rate), so that a cue the platform cannot give
         # never loosens a joint-space limit
         self.ns = 2 * self.m
-        # with yaw_band, a third slack per block: the sensed yaw-rate error beyond the band
-        self._band = p.yaw_band is not None and "yaw" in cues.canal
-        if self._band:
-            self.ns += self.m
         # then the lifted states: the positions and rates of the dofs at the end of each block,
         # tied to the inputs by equality rows; the joint-space rows are written over them, a few
         # entries each instead of one per input block so far (a sparser factorisation)
@@ -612,10 +593,7 @@ class MPCController:
     def _build_cost(self):
         p, nx, nd, n = self.p, self.nx, self.nd, self.n
         cy = self.model.c
-        w_stage = self._w_sensed.copy()
-        if self._band:      # inside the band, the yaw error's quadratic cost is scaled
-            w_stage[len(self.cues.otolith) + self.cues.canal.index("yaw")] *= p.yaw_band_inside
-        wy = np.diag(w_stage)
+        wy = np.diag(self._w_sensed)
         qw = np.zeros(nx)
         for d in range(nd):
             qw[2 * d] = p.w_pos if self.trans[d] else (p.w_yaw if self.cues.dofs[d] == "yaw" else p.w_angle)
@@ -641,16 +619,8 @@ class MPCController:
         big[:self.nU, :self.nU] = COST_SCALE * 0.5 * (h + h.T)
         # a quadratic term on the scaled slacks as well (keeps the L1 penalty exact: it adds
         # nothing at zero violation) speeds ADMM up on the degenerate rows
-        m2 = 2 * self.m
-        sl = slice(self.nU, self.nU + m2)
-        big[sl, sl] = SLACK_QUADRATIC * np.eye(m2)
-        if self._band:
-            # the yaw band's slacks, in units of the yaw threshold: linear and quadratic cost
-            # per second of their block (COST_SCALE as the tracking cost)
-            thr = self.canal_threshold[self.cues.canal.index("yaw")]
-            per = COST_SCALE * p.step * np.asarray(p.move_blocks, float)
-            sy = slice(self.nU + m2, self.nU + self.ns)
-            big[sy, sy] = np.diag(per * p.yaw_band_quadratic * thr ** 2)
+        sl = slice(self.nU, self.nU + self.ns)
+        big[sl, sl] = SLACK_QUADRATIC * np.eye(self.ns)
         self.P = sp.triu(sp.csc_matrix(big), format="csc")
         self._qy = p.step * (wy @ cy)        # the reference's term: -x_k^T qy^T r_k
         self._q0 = np.zeros(self.nz)
@@ -658,9 +628,7 @@ class MPCController:
         # its cost is sigma_j and its dual stays of order 1 (a raw penalty of 1e2..1e3 needs
         # thousands of ADMM iterations to build up the multipliers)
         self._kappa = np.tile(p.soft_penalty * np.asarray(p.move_blocks, float) * p.step, 2)
-        self._q0[self.nU:self.nU + m2] = 1.0
-        if self._band:
-            self._q0[self.nU + m2:self.nU + self.ns] = per * p.yaw_band_linear * thr
+        self._q0[self.nU:self.nU + self.ns] = 1.0
         self._kappa = self._kappa * COST_SCALE
 
     def _yaw_tail(self):
@@ -730,13 +698,10 @@ class MPCController:
         self._perceived = np.array([self.cues.canal.index(a) for a in self.cues.tilt], int)
         if nt:
             self._x_groups += [("tilt_rate", nt), ("tilt_accel", nt), ("sensed_rate", nt)]
-        if self._band:      # last: the sensed yaw-rate error within the band (its own slack)
-            self._x_groups += [("yaw_band", 1)]
         self._u_groups = [("accel", nl)]
         self._px = sum(per for _, per in self._x_groups)
         self._pu = sum(per for _, per in self._u_groups)
         self._nphys = ph = 5 * nl       # the x rows of a block that are joint-space rows; then perception
-        self._n_perc = self._px - ph - int(self._band)     # the perception rows (the tilt axes'); then the band
         # the stages the rows are checked at: x rows at the ends of the blocks, input rows at
         # their starts; the linearisation is needed there only
         xs, us = self._xst + 1, self._ust
@@ -770,10 +735,8 @@ class MPCController:
         for j in range(m):
             for i in range(ph):
                 add(np.append(v0 + nd2 * j + over[i], nU + j))
-            for i in range(self._n_perc):
+            for i in range(self._px - ph):
                 add(np.append(np.flatnonzero(self._perc_u[j, i]), nU + m + j))
-            if self._band:
-                add(np.append(np.flatnonzero(self._perc_u[j, -1]), nU + 2 * m + j))
         for j in range(m):           # the input rows: block j's inputs
             for _ in range(self._pu):
                 add(np.append(nd * j + np.arange(nd), nU + j))
@@ -795,11 +758,9 @@ class MPCController:
         factorisation and iteration); ``_keep``: the rows given to OSQP."""
         m, ns = self.m, self.ns
         blo, bhi = self._blo0.copy(), self._bhi0.copy()
-        pr, e = self._perceived.size, self._nphys + self._n_perc
+        pr = self._perceived.size
         if pr:                      # the sensed-rate rows' bounds move with the reference, by +-tc
-            blo[:, e - pr:e], bhi[:, e - pr:e] = -self._row_k["tc"], self._row_k["tc"]
-        if self._band:              # and the band's, by +-yaw_band
-            blo[:, -1], bhi[:, -1] = -self.p.yaw_band, self.p.yaw_band
+            blo[:, -pr:], bhi[:, -pr:] = -self._row_k["tc"], self._row_k["tc"]
         keep = np.ones(self.n_con, bool)
         kx = keep[ns:ns + 2 * m * self._px].reshape(m, self._px, 2)
         kx[..., 0], kx[..., 1] = np.isfinite(blo), np.isfinite(bhi)
@@ -860,9 +821,6 @@ class MPCController:
         no, pr = len(self.cues.otolith), self._perceived
         at += 2 * nt                                 # the sensed rate error, in units of its threshold
         cx[:, at:at + pr.size] = (self.model.c[no + pr] / self.canal_threshold[pr, None])[None]
-        if self._band:               # the sensed yaw-rate error, in units of its threshold
-            yw = self.cues.canal.index("yaw")
-            cx[:, -1] = self.model.c[no + yw] / self.canal_threshold[yw]
         k["tc"] = np.inf if p.perception is None else p.perception
         self._row_k, self._cx0, self._blo0, self._bhi0 = k, cx, blo, bhi
 
@@ -943,14 +901,11 @@ class MPCController:
         # and the equality rows move with the free response
         free = self._sx_chk @ x0
         blo, bhi = self._blo0.copy(), self._bhi0.copy()
-        pr, e, no = self._perceived, self._nphys + self._n_perc, len(self.cues.otolith)
+        pr = self._perceived
         if pr.size:        # the sensed rate error within the canal threshold (perception)
+            no = len(self.cues.otolith)
             r_av = refs[self._xst][:, no + pr] / self.canal_threshold[pr]
-            blo[:, e - pr.size:e], bhi[:, e - pr.size:e] = r_av - k["tc"], r_av + k["tc"]
-        if self._band:     # the sensed yaw-rate error within the band
-            yw = self.cues.canal.index("yaw")
-            r_yaw = refs[self._xst][:, no + yw] / self.canal_threshold[yw]
-            blo[:, -1], bhi[:, -1] = r_yaw - self.p.yaw_band, r_yaw + self.p.yaw_band
+            blo[:, -pr.size:], bhi[:, -pr.size:] = r_av - k["tc"], r_av + k["tc"]
         shift = np.empty((m, self._px))
         shift[:, :ph] = g0 - (cv[..., :nd] @ pbar[..., None])[..., 0]
         shift[:, ph:] = (self._cx0[:, ph:] @ free[..., None])[..., 0]
@@ -986,9 +941,7 @@ class MPCController:
             ax[:, ph:, 0, :nU] = ax[:, ph:, 1, :nU] = self._perc_u
             for side, sign in ((0, 1.0), (1, -1.0)):
                 ax[blk, :ph, side, nU + blk] = sign * inv_k[:m, None]
-                ax[blk, ph:ph + self._n_perc, side, nU + m + blk] = sign * inv_k[m:, None]
-                if self._band:
-                    ax[blk, -1, side, nU + 2 * m + blk] = sign
+                ax[blk, ph:, side, nU + m + blk] = sign * inv_k[m:, None]
                 au[blk, :, side, nU + blk] = sign * inv_k[:m, None]
             ae = a[self._n_ineq:].reshape(m, 2 * nd, self.nz)
             ae[:, :, :nU] = -self._su_pv
