@@ -136,6 +136,10 @@ FIELD_DOCS: dict[tuple[str, str], tuple[str, str]] = {
                                       "threshold (\"none\": no such row)"),
     ("MPCParams", "forecast_tau"): ("s", "causal forecast: the vehicle input decays with this time "
                                          "constant over the horizon (\"none\": held)"),
+    ("MPCParams", "forecast_trend"): ("s", "causal forecast: the input's trend extrapolated over this time "
+                                           "constant (\"none\": no trend)"),
+    ("MPCParams", "trend_filter"): ("s", "low-pass on the input's rate of change that the trend uses (0: none)"),
+    ("MPCParams", "trend_cap"): ("", "the trend's extrapolated change at most this many perception thresholds"),
     ("MPCParams", "yaw_tail"): ("", "weight of the sensed yaw-rate error the canals still hold beyond the "
                                     "horizon, times yaw's (0: none)"),
     ("MPCParams", "tail_seconds"): ("s", "how long beyond the horizon the yaw tail integrates that error"),

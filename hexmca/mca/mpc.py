@@ -207,8 +207,8 @@ class MPCParams(_Params):
     matrix_tol: float = 0.02
     perception: float | None = 0.7
     forecast_tau: float | None = 1.0
-    forecast_trend: float | None = None
-    trend_filter: float = 0.05
+    forecast_trend: float | None = 0.3
+    trend_filter: float = 0.1
     trend_cap: float = 5.0
     brake_tau: float = 1.0
     yaw_tail: float = 1.0
