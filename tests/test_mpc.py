@@ -129,6 +129,12 @@ def test_params_validated():
         MPCParams(yaw_tail=-0.5)
     with pytest.raises(ValueError, match="tail_seconds"):
         MPCParams(tail_seconds=0.0)
+    with pytest.raises(ValueError, match="forecast_trend"):
+        MPCParams(forecast_trend=0.0)
+    with pytest.raises(ValueError, match="trend_filter"):
+        MPCParams(trend_filter=-0.1)
+    with pytest.raises(ValueError, match="trend_cap"):
+        MPCParams(trend_cap=0.0)
 
 
 def test_step_in_specific_force_gives_forward_surge_and_nose_up_tilt():
@@ -400,6 +406,50 @@ def test_causal_forecast_decays_and_held_is_an_option():
     np.testing.assert_allclose(r, np.exp(-steps / impl.c.p.forecast_tau)[:, None] * u, rtol=1e-12)
     held = next(b for b in mpc(mpc_params=MPCParams(forecast_tau=None)).syslist if b.name == "mpc").impl
     np.testing.assert_array_equal(held._r_in(0.0, u), u)
+
+
+def test_causal_forecast_adds_the_inputs_trend():
+    """With forecast_trend tau_r the forecast is (u + rate tau_r (1 - exp(-t / tau_r)))
+    exp(-t / forecast_tau); without a trend (None, or no rate yet) the decaying input."""
+    u, rate = np.array([0.4, -0.02]), np.array([-1.0, 0.3])
+    impl = next(b for b in mpc(channels=LONGITUDINAL).syslist if b.name == "mpc").impl
+    p = impl.c.p
+    t = np.arange(impl.c.n + 1) * p.step
+    want = (u + (p.forecast_trend * (1 - np.exp(-t / p.forecast_trend)))[:, None] * rate) \
+        * np.exp(-t / p.forecast_tau)[:, None]
+    np.testing.assert_allclose(impl._r_in(0.0, u, rate), want, rtol=1e-12)
+    np.testing.assert_allclose(impl._r_in(0.0, u), np.exp(-t / p.forecast_tau)[:, None] * u, rtol=1e-12)
+    off = next(b for b in mpc(mpc_params=MPCParams(forecast_trend=None), channels=LONGITUDINAL).syslist
+               if b.name == "mpc").impl
+    assert "trend" not in off.sl
+    np.testing.assert_array_equal(off._r_in(0.0, u, rate), impl._r_in(0.0, u))
+
+
+def test_trend_is_the_low_passed_rate_of_change_within_its_cap():
+    """The trend state follows a ramp's slope (the rate of change low-passed with
+    trend_filter), and a jump or noise of the input never extrapolates the forecast
+    by more than trend_cap perception thresholds."""
+    p = MPCParams(time_limit=None)
+    impl = next(b for b in mpc(mpc_params=p, channels=LONGITUDINAL).syslist if b.name == "mpc").impl
+    thr = np.concatenate([impl.c.otolith_threshold, impl.c.canal_threshold])
+    slope = np.array([0.2, 0.01])                # m/s^3, rad/s^2: below the cap
+    x = np.zeros(impl.nstates)
+    steps = round(1.0 / DT)                      # 10 filter time constants
+    for k in range(steps):
+        x = impl.update(k * DT, x, slope * k * DT)
+    gain = 1 - np.exp(-DT / p.trend_filter)      # the filter's lag behind a ramp decays as (1 - gain)^k
+    np.testing.assert_allclose(x[impl.sl["trend"]], slope * (1 - (1 - gain) ** (steps - 1)), rtol=1e-9)
+    x = impl.update(steps * DT, x, np.array([5.0, 0.5]))          # a jump
+    lim = p.trend_cap * thr / p.forecast_trend
+    np.testing.assert_allclose(x[impl.sl["trend"]], lim, rtol=1e-12)
+    rng = np.random.default_rng(0)
+    u = np.array([5.0, 0.5])
+    for k in range(steps + 1, steps + 30):                          # noise far above the thresholds
+        u = rng.normal(0.0, [2.0, 0.2])
+        x = impl.update(k * DT, x, u)
+        assert np.all(np.abs(x[impl.sl["trend"]]) <= lim * (1 + 1e-12))
+    r = impl._r_in(0.0, u, x[impl.sl["trend"]]) / impl._decay[:, None]
+    assert np.all(np.abs(r - u) <= p.trend_cap * thr * (1 + 1e-12))
 
 
 @pytest.mark.slow
