@@ -209,7 +209,7 @@ class MPCParams(_Params):
     forecast_tau: float | None = 1.0
     forecast_trend: float | None = 0.3
     trend_filter: float = 0.1
-    trend_cap: float = 5.0
+    trend_cap: float = 3.0
     brake_tau: float = 1.0
     yaw_tail: float = 1.0
     tail_seconds: float = 5.0
