@@ -20,8 +20,9 @@ step. The formulation, weights and constraints are in docs/mpc.md; in short:
 * **Reference**: the vehicle's specific force and rate scaled by each
   channel's ``ClassicalParams`` factors (1/5, 1/2), through the same vestibular
   models. Causal (default): a forecast from the present alone, the current
-  scaled vehicle input decaying over the horizon with ``forecast_tau``
-  (None: held at its current value), the reference models propagated from
+  scaled vehicle input plus its trend (its low-passed rate of change,
+  extrapolated over ``forecast_trend`` and capped) decaying over the horizon
+  with ``forecast_tau`` (None: held), the reference models propagated from
   their current state. ``preview``: the scenario's future samples (offline,
   an upper bound).
 * **Cost** (per second of horizon): sensed specific-force and sensed-rate
