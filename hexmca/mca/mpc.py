@@ -167,7 +167,8 @@ class MPCParams(_Params):
     ``forecast_tau`` (s): the causal forecast of the vehicle input over the
     horizon decays with this time constant (None: held; the default, 1 s, was
     chosen on both shipped drives, docs/mpc.md). ``forecast_trend`` (s) or
-    None (off): the forecast adds the input's current trend, ``r(t) = (r0 +
+    None (off; the default, 0.3 s, was chosen on both shipped drives,
+    docs/mpc.md): the forecast adds the input's current trend, ``r(t) = (r0 +
     rdot tau_r (1 - exp(-t / tau_r))) exp(-t / forecast_tau)`` with ``tau_r``
     this value and ``rdot`` the input's rate of change low-passed with
     ``trend_filter`` (s; 0: the last difference); the extrapolated change
@@ -1112,7 +1113,9 @@ class MPCBlock:
 
     State: the model state (nx), the applied input (nd), the reference state,
     the last reference input, the plan's input blocks (M x nd), the plan's age
-    (control steps since it was solved) and the fallback flag.
+    (control steps since it was solved), the fallback flag and, with
+    ``forecast_trend`` (causal), the input's trend (its low-passed rate of
+    change, one per input).
     """
 
     def __init__(self, ctrl: MPCController, dt: float, preview: np.ndarray | None = None):
