@@ -115,7 +115,7 @@ def test_start_and_end_crop_the_drive():
     for bad in (-1.0, 25.0, float("nan"), "10", True):
         with pytest.raises(ValueError, match="start must be a time within the scenario"):
             perception_floor(sc, "yaw", limits=lim, start=bad)
-    with pytest.raises(ValueError, match="end .* must be after start"):
+    with pytest.raises(ValueError, match=r"end .* must be after start"):
         perception_floor(sc, "yaw", limits=lim, start=5.0, end=2.0)
 
 
