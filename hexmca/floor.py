@@ -308,11 +308,12 @@ class _Rows:
 
 
 def _add_drive(rows: _Rows, col0: int, grid: _Grid, r: np.ndarray, sv: np.ndarray, limits: AxisLimits,
-               relaxed: bool, thr: float, false_cues: bool):
-    """The rows of one drive (scaled vehicle rate ``r``, its sensed ``sv``) over
-    the variables ``col0 + [d (n), x0 (n), x1 (n) canal state at each interval's
-    start, D (n) summed deficit, z (n binaries)]``; returns their bounds (lb, ub)
-    and the range per interval."""
+               relaxed: bool, thr: float, false_cues: bool, drive: Scenario):
+    """The rows of one drive (scaled vehicle rate ``r``, its sensed ``sv``; the
+    samples of ``drive``) over the variables ``col0 + [d (n), x0 (n), x1 (n)
+    canal state at each interval's start, D (n) summed deficit, z (n
+    binaries)]``; returns their bounds (lb, ub). ``ValueError`` when a bound
+    cannot be met whatever the motion."""
     # the rows hold the error (and the platform's sensed rate against the vehicle's) within
     # threshold (1 - THRESHOLD_MARGIN): a motion at a row's bound within HiGHS's tolerance is
     # then not above the threshold (nor a false cue) by the metric's strict > either
@@ -378,7 +379,44 @@ def _add_drive(rows: _Rows, col0: int, grid: _Grid, r: np.ndarray, sv: np.ndarra
     lb = np.concatenate([seg.max(axis=1) - rate, np.full(2 * n, -np.inf), big_r - rng, np.zeros(n)])
     ub = np.concatenate([seg.min(axis=1) + rate, np.full(2 * n, np.inf), big_r + rng, np.ones(n)])
     lb[n] = ub[n] = lb[2 * n] = ub[2 * n] = 0.0     # canal at rest at the start
-    return lb, ub, rng
+    bad = np.flatnonzero(lb > ub)
+    if bad.size:
+        i = int(bad[0]) % n
+        raise ValueError(f"the {limits.axis} limits cannot be met on {drive.name} at t = {drive.t[idx[i]]:g} s: "
+                         f"the range ({math.degrees(rng[i]):.3g} deg left) or the rate "
+                         f"limit ({rate:.3g} rad/s) is below what the reference alone needs within one "
+                         f"{m * dt:g} s interval")
+    return lb, ub
+
+
+def _solve(rows: _Rows, lb: np.ndarray, ub: np.ndarray, drives: int, nv: int, time_limit: float,
+           mip_rel_gap: float | None = None):
+    """HiGHS on the rows of ``drives`` drives of ``nv`` variables each (their
+    last fifth the binaries), minimising the first drive's binaries; returns
+    (scipy's result, the best bound as a whole number of intervals: a bound
+    above k - 1 means at least k)."""
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    n = nv // 5
+    cost, integrality = np.zeros(drives * nv), np.zeros(drives * nv)
+    cost[4 * n:nv] = 1.0
+    for j in range(drives):
+        integrality[j * nv + 4 * n:(j + 1) * nv] = 1
+    options = {"time_limit": float(time_limit), "disp": False}
+    if mip_rel_gap is not None:
+        options["mip_rel_gap"] = mip_rel_gap
+    with _solver_output_to_stderr():
+        res = milp(cost, constraints=LinearConstraint(rows.matrix(drives * nv), rows.lo, rows.hi),
+                   integrality=integrality, bounds=Bounds(lb, ub), options=options)
+    bound = max(float(getattr(res, "mip_dual_bound", None) or 0.0), 0.0)
+    return res, math.ceil(bound - 1e-6)
+
+
+def _check_axis(axis, scenario, who: str) -> None:
+    if axis not in AXIS_INDEX:
+        raise ValueError(f"axis must be one of {', '.join(ROTATIONAL)}, got {axis!r}")
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"{who} needs a hexmca Scenario, got {type(scenario).__name__}")
 
 
 def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGeometry | None = None,
@@ -415,12 +453,7 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     is still returned, the motion's fields NaN; ``ValueError`` when the
     limits cannot be met at all.
     """
-    from scipy.optimize import Bounds, LinearConstraint, milp
-
-    if axis not in AXIS_INDEX:
-        raise ValueError(f"axis must be one of {', '.join(ROTATIONAL)}, got {axis!r}")
-    if not isinstance(scenario, Scenario):
-        raise ValueError(f"perception_floor needs a hexmca Scenario, got {type(scenario).__name__}")
+    _check_axis(axis, scenario, "perception_floor")
     canal = canal or CanalParams()
     params = params or ClassicalParams()
     dt = scenario.dt
@@ -439,34 +472,13 @@ def perception_floor(scenario: Scenario, axis: str = "yaw", geometry: PlatformGe
     sensed, idx = grid.sensed, grid.idx
     sv = sensed(r)                                        # sensed scaled vehicle, every sample
     rows = _Rows()
-    rate = limits.rate if relaxed else limits.rate_pure
-    lb, ub, rng = _add_drive(rows, 0, grid, r, sv, limits, relaxed, thr, false_cues)
+    lb, ub = _add_drive(rows, 0, grid, r, sv, limits, relaxed, thr, false_cues, scenario)
     nv = 5 * n
     iv = {"d": 0, "x0": n, "x1": 2 * n, "D": 3 * n, "z": 4 * n}
-    a_mat = rows.matrix(nv)
-    lo, hi = rows.lo, rows.hi
-    cost = np.zeros(nv)
-    cost[iv["z"]:] = 1.0
-    integrality = np.zeros(nv)
-    integrality[iv["z"]:] = 1
-    bad = np.flatnonzero(lb > ub)
-    if bad.size:
-        i = int(bad[0]) % n
-        raise ValueError(f"the {axis} limits cannot be met on {scenario.name} at t = {scenario.t[idx[i]]:g} s: "
-                         f"the range ({math.degrees(rng[i]):.3g} deg left) or the rate "
-                         f"limit ({rate:.3g} rad/s) is below what the reference alone needs within one "
-                         f"{m * dt:g} s interval")
-    with _solver_output_to_stderr():
-        res = milp(cost, constraints=LinearConstraint(a_mat, lo, hi), integrality=integrality,
-                   bounds=Bounds(lb, ub),
-                   options={"time_limit": float(time_limit), "mip_rel_gap": mip_rel_gap, "disp": False})
+    res, bound_int = _solve(rows, lb, ub, 1, nv, time_limit, mip_rel_gap)
     seconds = time.perf_counter() - t0
     if res.status == 2:
         raise ValueError(f"the {axis} limits cannot be met on {scenario.name}: {res.message}")
-    bound = float(getattr(res, "mip_dual_bound", None) or 0.0)
-    bound = max(bound, 0.0)
-    # an integer objective: a bound above k - 1 means at least k
-    bound_int = float(math.ceil(bound - 1e-6))
     x = res.x if res.x is not None else np.full(nv, np.nan)    # no motion found within the time limit
     inc = float(round(res.fun)) if res.x is not None else math.nan
     d_grid = x[iv["d"]:iv["d"] + n]
@@ -531,12 +543,7 @@ def causal_floor(scenario: Scenario, axis: str = "yaw", start: float = 0.0, end:
     ``ValueError`` for times outside the window or a bad ``ramp`` or
     ``regret``; when the shorter drives' budgets cannot all be met, the
     message says so (a larger ``regret``)."""
-    from scipy.optimize import Bounds, LinearConstraint, milp
-
-    if axis not in AXIS_INDEX:
-        raise ValueError(f"axis must be one of {', '.join(ROTATIONAL)}, got {axis!r}")
-    if not isinstance(scenario, Scenario):
-        raise ValueError(f"causal_floor needs a hexmca Scenario, got {type(scenario).__name__}")
+    _check_axis(axis, scenario, "causal_floor")
     if not _is_time(start):
         raise ValueError(f"start must be a time within the scenario, s, got {start!r}")
     end = float(scenario.t[-1]) if end is None else end
@@ -581,7 +588,7 @@ def causal_floor(scenario: Scenario, axis: str = "yaw", start: float = 0.0, end:
     drives = [scenario] + [shorter(e) for e in ends]
     for j, drv in enumerate(drives):
         r = params.scale_rotational * _window(drv, start, end).omega[:, col]
-        lb, ub, _ = _add_drive(rows, j * nv, grid, r, grid.sensed(r), limits, True, thr, False)
+        lb, ub = _add_drive(rows, j * nv, grid, r, grid.sensed(r), limits, True, thr, False, drv)
         lbs.append(lb)
         ubs.append(ub)
         if j:
@@ -590,20 +597,10 @@ def causal_floor(scenario: Scenario, axis: str = "yaw", start: float = 0.0, end:
                 rows.put([(i, 1.0), (j * nv + i, -1.0)], 0.0, 0.0)
             budget = round(alone[j - 1].incumbent * n) + math.floor(regret / (m * dt) + 1e-9)
             rows.put([(j * nv + 4 * n + i, 1.0) for i in range(n)], -np.inf, budget)
-    total = nv * len(drives)
-    cost = np.zeros(total)
-    cost[4 * n:nv] = 1.0
-    integrality = np.zeros(total)
-    for j in range(len(drives)):
-        integrality[j * nv + 4 * n:(j + 1) * nv] = 1
-    with _solver_output_to_stderr():
-        res = milp(cost, constraints=LinearConstraint(rows.matrix(total), rows.lo, rows.hi),
-                   integrality=integrality, bounds=Bounds(np.concatenate(lbs), np.concatenate(ubs)),
-                   options={"time_limit": float(time_limit), "disp": False})
+    res, bound = _solve(rows, np.concatenate(lbs), np.concatenate(ubs), len(drives), nv, time_limit)
     if res.status == 2:
         raise ValueError(f"no motion keeps every shorter drive within {regret:g} s of its own best: "
                          "a larger regret")
-    bound = math.ceil(max(float(getattr(res, "mip_dual_bound", None) or 0.0), 0.0) - 1e-6)
     found = res.x is not None
     count = (lambda j: round(float(res.x[j * nv + 4 * n:(j + 1) * nv].round().sum()) * m * dt, 9)) if found else None
     return CausalFloorResult(axis=axis, scenario=scenario.name, start=float(start), ends=ends, ramp=float(ramp),
@@ -700,16 +697,14 @@ def _main(args) -> int:
             grid_samples(args.step, sc.dt)
     except ValueError as exc:
         raise UsageError(f"--step: {exc}") from None
-    if args.start is not None and args.end is not None and not args.start < args.end:
-        raise UsageError(f"--end {args.end:g} must be after --start {args.start:g}")
-    for sc in scenarios:
-        for opt, v in (("--start", args.start), ("--end", args.end)):
-            if v is not None and not v <= sc.t[-1]:
-                raise UsageError(f"{opt} {v:g}: after the end of {sc.name} ({sc.t[-1]:g} s)")
-        span = (sc.t[-1] if args.end is None else args.end) - (sc.t[0] if args.start is None else args.start)
-        if span < 2 * args.step - 1e-9:
-            raise UsageError(f"--start/--end: the window of {sc.name} ({span:g} s) is shorter than two grid steps "
-                             f"of {args.step:g} s")
+    for sc in scenarios:        # the window, checked before any run, as perception_floor checks it
+        try:
+            samples = len(_window(sc, args.start, args.end).t)
+        except ValueError as exc:
+            raise UsageError(f"--start/--end: {sc.name}: {exc}") from None
+        if samples < 2 * grid_samples(args.step, sc.dt):
+            raise UsageError(f"--start/--end: the window of {sc.name} ({samples} samples) is shorter than two "
+                             f"grid steps of {args.step:g} s")
     axes = tuple(dict.fromkeys(args.axis or ROTATIONAL))
     mcas = tuple(dict.fromkeys(args.mca or FLOOR_MCAS))
     geometry = kw.get("geometry") or default_geometry()
