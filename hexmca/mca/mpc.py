@@ -1159,9 +1159,7 @@ class MPCBlock:
         decaying; with ``forecast_trend``, ``rate`` its trend, the low-passed rate
         of change) or the preview."""
         if self.preview is None:
-            if self._trend is None or rate is None:
-                return u if self._decay is None else self._decay[:, None] * u[None, :]
-            r = u + self._trend[1][:, None] * rate
+            r = u if self._trend is None or rate is None else u + self._trend[1][:, None] * rate
             return r if self._decay is None else self._decay[:, None] * r
         k0 = round(t / self.dt) + 1
         idx = k0 + np.round(np.arange(self.c.n + 1) * self.c.p.step / self.dt).astype(int)
